@@ -1,0 +1,392 @@
+"""The FALTER depth-camera navigation environment."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import cv2
+import gymnasium as gym
+import numpy as np
+import pybullet as pb
+from gymnasium import spaces
+
+from falter_gym.envs.config import EnvConfig, load_env_config
+from falter_gym.envs.generation import generate_corridor, generate_rooms, world_from_png, world_from_text
+from falter_gym.envs.quadrotor import Quadrotor
+from falter_gym.envs.route import Route
+from falter_gym.envs.scene import Scene
+from falter_gym.envs.sensor import DepthSensor, TinyRendererBackend, encode_depth
+from falter_gym.envs.vehicle import load_vehicle
+from falter_gym.envs.world import World
+
+#: Names of the ``state`` vector's entries, index by index.
+STATE_FIELDS: tuple[str, ...] = (
+    "waypoint_forward",
+    "waypoint_left",
+    "waypoint_up",
+    "goal_forward",
+    "goal_left",
+    "goal_up",
+    "velocity_forward",
+    "velocity_left",
+    "velocity_up",
+    "yaw_rate",
+    "height",
+)
+_STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0], dtype=np.float32)
+
+
+class FalterEnv(gym.Env):
+    """
+    ## Description
+
+    A quadrocopter (MikroKopter L3-ME carrying a Kinect, the FALTER platform of the thesis) flies
+    through an indoor world using a forward-looking depth camera. The world is a procedurally generated
+    multi-room floor (`falter_gym/Rooms-v0`), a cluttered corridor (`falter_gym/Corridor-v0`), or a
+    custom world loaded from a text map or PNG floor plan (`scenario="map"`). The floor map (walls and
+    doors, no clutter) is known: the env plans a long-term 2D A* route on it (thesis ch. 8) and feeds
+    the next route waypoint to the agent. Clutter (boxes, pillars, tables, hanging and low obstacles)
+    is seen only through depth. Physics: pybullet rigid body at `physics_hz` (240 Hz) with four rotor
+    thrusts, motor lag and rotor drag torque, flown by a cascaded controller; one agent step and one
+    depth frame every `physics_hz / agent_hz` physics steps (15 Hz).
+
+    ## Action Space
+
+    `Box(-1, 1, (4,), float32)`, set-points for the cascaded controller:
+
+    | Num | Action                                   | Scaled by      | Unit  |
+    |-----|------------------------------------------|----------------|-------|
+    | 0   | forward velocity (body frame, yaw only)  | `max_speed`    | m/s   |
+    | 1   | leftward velocity                        | `max_speed`    | m/s   |
+    | 2   | upward velocity                          | `max_speed`    | m/s   |
+    | 3   | yaw rate (counter-clockwise)             | `max_yaw_rate` | rad/s |
+
+    Values outside [-1, 1] are clipped with a warning; NaN or infinite values raise `ValueError`.
+
+    ## Observation Space
+
+    `Dict`:
+    - `depth`: `Box(0, 255, (1, H, W), uint8)`, the Kinect z-depth clamped to [0.9, 3.0] m, linear:
+      `u8 = round(255 (d - 0.9) / 2.1)`; `falter_gym.depth_to_metres` converts back. Row 0 is the top.
+    - `state`: `Box(float32, (11,))`; vectors in the copter's yaw frame (x forward, y left, z up):
+
+    | Index | Observation                               | Unit  |
+    |-------|-------------------------------------------|-------|
+    | 0-2   | vector to the route waypoint (fwd, left, up) | m  |
+    | 3-5   | vector to the goal (fwd, left, up)        | m     |
+    | 6-8   | velocity (fwd, left, up)                  | m/s   |
+    | 9     | yaw rate                                  | rad/s |
+    | 10    | height above the floor                    | m     |
+
+    ## Rewards
+
+    Per step: `progress * (d_prev - d_now) + time`, where `d` is the remaining route distance to the goal
+    (route length ahead of the copter's projection on the route plus its distance from the route);
+    plus `collision` on the step that collides and `success` on the step that reaches the goal.
+    Defaults: progress 1.0 per m, time -0.01, collision -10, success +10.
+
+    ## Episode End
+
+    Terminated on any contact of the copter with the world (`info["collision"]`; the copter's centre
+    never passes a wall: physics stops on the first contact) or when the horizontal distance to the goal
+    drops below `goal_radius` (`info["is_success"]`). Truncated at `max_episode_steps` (registered:
+    Rooms-v0 1500 steps = 100 s, Corridor-v0 900 steps = 60 s).
+
+    ## Starting State
+
+    Hovering at rest at the world's start (1.5 m above the floor), facing the first route leg
+    +/- `world.start_yaw_jitter_deg`. `reset(seed=s)` fixes the world and all episode randomness.
+
+    ## Info
+
+    `is_success`, `collision`, `path_length` (flown so far, m), `shortest_path_length` (2D A* on the true
+    occupancy inflated by the guard radius, m), `position` (m), `yaw` (rad), `velocity` (m/s),
+    `route_remaining` (m), `progress` (m along the route), `world_seed`.
+
+    ## Arguments
+
+    ```python
+    gym.make("falter_gym/Rooms-v0", render_mode=None, config="default", **overrides)
+    ```
+    `config`: a preset of `configs/env/` (`easy`, `default`, `hard`) or a YAML path; `overrides`: any
+    `EnvConfig` field, nested as dicts (`sensor={"width": 80, "height": 60}`). Unknown keys or invalid
+    values raise `ConfigError` (a `ValueError`) naming the field and the allowed values.
+    `render_mode`: `"rgb_array"` (chase camera with a top-down map inset) or `"human"` (pybullet GUI).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+
+    def __init__(self, render_mode: str | None = None, config: str | None = "default", **overrides: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode {render_mode!r} not allowed; allowed values: None, human, rgb_array")
+        self._init_args = {"render_mode": render_mode, "config": config, **overrides}
+        self.cfg: EnvConfig = load_env_config(config, **overrides)
+        self.render_mode = render_mode
+        self.vehicle = load_vehicle(self.cfg.vehicle)
+        s = self.cfg.sensor
+        self.observation_space = spaces.Dict(
+            {
+                "depth": spaces.Box(0, 255, (1, s.height, s.width), dtype=np.uint8),
+                "state": spaces.Box(-_STATE_LIMITS, _STATE_LIMITS, dtype=np.float32),
+            }
+        )
+        self.action_space = spaces.Box(-1.0, 1.0, (4,), dtype=np.float32)
+        self.n_substeps = self.cfg.physics_hz // self.cfg.agent_hz
+        self.dt = 1.0 / self.cfg.agent_hz
+        self.client = pb.connect(pb.GUI if render_mode == "human" else pb.DIRECT)
+        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        pb.setTimeStep(1.0 / self.cfg.physics_hz, physicsClientId=self.client)
+        self.copter = Quadrotor(self.client, self.vehicle, 1.0 / self.cfg.physics_hz)
+        self.scene = Scene(self.client)
+        self.sensor = DepthSensor(s, TinyRendererBackend(self.client, s))
+        self._fixed_world: World | None = self._load_fixed_world()
+        self.world: World | None = None
+        self.route: Route | None = None
+        self._sensor_rng = np.random.default_rng(0)
+        self._trajectory: list[np.ndarray] = []
+
+    # ------------------------------------------------------------------ worlds
+    def _load_fixed_world(self) -> World | None:
+        cfg, radius = self.cfg, self.vehicle.guard_radius
+        if cfg.scenario != "map":
+            return None
+        if cfg.map_text is not None:
+            return world_from_text(cfg.map_text, cfg.map_cell_size, cfg.world, radius)
+        path = Path(cfg.map_file)  # type: ignore[arg-type]
+        if path.suffix.lower() == ".png":
+            return world_from_png(path, cfg.map_cell_size, cfg.world, radius)
+        if path.suffix.lower() == ".txt":
+            return world_from_text(path.read_text(encoding="utf-8"), cfg.map_cell_size, cfg.world, radius, path.name)
+        raise ValueError(f"map_file {path}: unknown format; allowed: .txt text map, .png floor plan")
+
+    def _make_world(self, rng: np.random.Generator) -> World:
+        cfg, radius = self.cfg, self.vehicle.guard_radius
+        if self._fixed_world is not None:
+            return self._fixed_world
+        if cfg.scenario == "corridor":
+            return generate_corridor(cfg.world, cfg.corridor, rng, radius)
+        return generate_rooms(cfg.world, cfg.rooms, rng, radius)
+
+    # ------------------------------------------------------------------ gym API
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        if self.world is None or self.route is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if a.shape != (4,):
+            raise ValueError(f"action must have shape (4,), got {np.shape(action)}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        if np.any(np.abs(a) > 1.0 + 1e-6):
+            gym.logger.warn(f"action {a.tolist()} outside [-1, 1]; clipped")
+            a = np.clip(a, -1.0, 1.0)
+        yaw = self.copter.yaw()
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        vf, vl, vu = (self.cfg.max_speed * float(x) for x in a[:3])
+        v_cmd = (cy * vf - sy * vl, sy * vf + cy * vl, vu)
+        yaw_rate = self.cfg.max_yaw_rate * float(a[3])
+        collided = False
+        c, body = self.client, self.copter.body_id
+        for _ in range(self.n_substeps):
+            self.copter.apply_step(v_cmd, yaw_rate)
+            pb.stepSimulation(physicsClientId=c)
+            if pb.getContactPoints(bodyA=body, physicsClientId=c):
+                collided = True
+                break
+        pos = self.copter.position()
+        if not self.world.contains(pos):
+            collided = True
+        self._path_length += float(np.linalg.norm(pos - self._trajectory[-1]))
+        self._trajectory.append(pos)
+        self._steps += 1
+        remaining = self.route.remaining(pos[:2])
+        r = self.cfg.reward
+        reward = r.progress * (self._remaining - remaining) + r.time
+        self._remaining = remaining
+        success = (not collided) and float(np.hypot(*(pos[:2] - self.world.goal[:2]))) <= self.cfg.goal_radius
+        if collided:
+            reward += r.collision
+        elif success:
+            reward += r.success
+        self._collided, self._success = collided, success
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), bool(collided or success), False, self._info()
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        super().reset(seed=seed)
+        self._world_seed = int(self.np_random.integers(2**31))
+        world_rng = np.random.default_rng(self._world_seed)
+        world = self._make_world(world_rng)
+        if world is not self.world:
+            self.scene.build(world)
+        self.world = world
+        self.route = Route(world.route)
+        self._sensor_rng = np.random.default_rng(int(self.np_random.integers(2**31)))
+        self.copter.reset(tuple(world.start), world.start_yaw)
+        pos = self.copter.position()
+        self._trajectory = [pos]
+        self._path_length = 0.0
+        self._steps = 0
+        self._collided = self._success = False
+        self._remaining = self.route.remaining(pos[:2])
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, self._info()
+
+    # ------------------------------------------------------------------ observation
+    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Kinect optical centre [m] and camera-to-world rotation (x forward, y left, z up)."""
+        rot = self.copter.rotation()
+        return self.copter.position() + rot @ np.asarray(self.vehicle.camera_offset), rot
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        origin, rot = self.camera_pose()
+        self.sensor.capture(origin, rot, self._sensor_rng)
+        depth = encode_depth(self.sensor.depth(), self.cfg.sensor.min_depth, self.cfg.sensor.max_depth)
+        return {"depth": depth[None], "state": self._state()}
+
+    def _state(self) -> np.ndarray:
+        assert self.world is not None and self.route is not None
+        pos = self.copter.position()
+        yaw = self.copter.yaw()
+        cy, sy = math.cos(yaw), math.sin(yaw)
+
+        def to_yaw_frame(v: np.ndarray) -> list[float]:
+            return [cy * v[0] + sy * v[1], -sy * v[0] + cy * v[1], v[2]]
+
+        wp_xy = self.route.waypoint(pos[:2], self.cfg.route_lookahead)
+        wp = np.array([wp_xy[0], wp_xy[1], self.world.goal[2]]) - pos
+        goal = self.world.goal - pos
+        vel = self.copter.velocity_world()
+        w = self.copter.angular_velocity_body()
+        state = np.array(
+            to_yaw_frame(wp) + to_yaw_frame(goal) + to_yaw_frame(vel) + [w[2], pos[2]], dtype=np.float32
+        )
+        return np.clip(state, -_STATE_LIMITS, _STATE_LIMITS)
+
+    def _info(self) -> dict[str, Any]:
+        assert self.world is not None and self.route is not None
+        pos = self._trajectory[-1]
+        return {
+            "is_success": bool(self._success),
+            "collision": bool(self._collided),
+            "path_length": float(self._path_length),
+            "shortest_path_length": float(self.world.shortest_path_length),
+            "position": pos.copy(),
+            "yaw": float(self.copter.yaw()),
+            "velocity": self.copter.velocity_world(),
+            "route_remaining": float(self._remaining),
+            "progress": float(self.route.length - self._remaining),
+            "world_seed": int(self._world_seed),
+        }
+
+    def trajectory(self) -> np.ndarray:
+        """Positions ``(T, 3)`` [m] of the current episode, one per step."""
+        return np.array(self._trajectory)
+
+    # ------------------------------------------------------------------ render / close
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gym.make")
+            return None
+        if self.world is None:
+            raise RuntimeError("call reset() before render()")
+        if self.render_mode == "human":
+            pos = self.copter.position()
+            pb.resetDebugVisualizerCamera(2.5, math.degrees(self.copter.yaw()) - 90, -25, pos.tolist(),
+                                          physicsClientId=self.client)
+            return None
+        return self._render_rgb()
+
+    def _render_rgb(self, width: int = 480, height: int = 360) -> np.ndarray:
+        pos = self.copter.position()
+        yaw = self.copter.yaw()
+        back = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        eye = pos - 2.2 * back + np.array([0.0, 0.0, 1.0])
+        eye[2] = min(eye[2], self.world.wall_height - 0.1)  # type: ignore[union-attr]
+        view = pb.computeViewMatrix(eye.tolist(), (pos + 0.8 * back).tolist(), [0, 0, 1], physicsClientId=self.client)
+        proj = pb.computeProjectionMatrixFOV(70.0, width / height, 0.05, 30.0, physicsClientId=self.client)
+        _, _, rgba, _, _ = pb.getCameraImage(width, height, view, proj, shadow=0, renderer=pb.ER_TINY_RENDERER,
+                                             flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
+        frame = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3])
+        inset = self.map_image(scale_px=max(2, int(160 / max(self.world.size))))  # type: ignore[union-attr]
+        ih, iw = inset.shape[:2]
+        ih, iw = min(ih, height // 2), min(iw, width // 2)
+        frame[:ih, width - iw :] = cv2.resize(inset, (iw, ih), interpolation=cv2.INTER_AREA)
+        depth = cv2.resize(self.sensor.depth_u8(), (width // 4, height // 4), interpolation=cv2.INTER_NEAREST)
+        frame[height - depth.shape[0] :, : depth.shape[1]] = depth[..., None]
+        return frame
+
+    def map_image(self, scale_px: int = 10) -> np.ndarray:
+        """Top-down RGB image (north up) of floor map, clutter, route, trajectory, start and goal."""
+        assert self.world is not None
+        world = self.world
+        occ = np.flipud(world.occupancy.occupancy)
+        walls = np.flipud(world.floor_map.occupancy)
+        img = np.full(occ.shape + (3,), 255, np.uint8)
+        img[occ] = (170, 120, 90)
+        img[walls] = (40, 40, 40)
+        img = cv2.resize(img, None, fx=scale_px * world.floor_map.resolution, fy=scale_px * world.floor_map.resolution,
+                         interpolation=cv2.INTER_NEAREST)
+        h = img.shape[0]
+
+        def px(xy: np.ndarray) -> np.ndarray:
+            return np.stack([xy[..., 0] * scale_px, h - xy[..., 1] * scale_px], axis=-1).astype(np.int32)
+
+        cv2.polylines(img, [px(world.route)], False, (60, 160, 60), 1)
+        traj = self.trajectory()
+        if len(traj) > 1:
+            cv2.polylines(img, [px(traj[:, :2])], False, (200, 30, 30), 2)
+        cv2.circle(img, tuple(px(world.start[:2]).tolist()), 4, (30, 30, 200), -1)
+        cv2.circle(img, tuple(px(world.goal[:2]).tolist()), 5, (30, 180, 30), -1)
+        return img
+
+    def close(self) -> None:
+        if getattr(self, "client", None) is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None  # type: ignore[assignment]
+
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        state: dict[str, Any] = {"init_args": self._init_args, "np_random": None, "episode": None}
+        if self._np_random is not None:
+            state["np_random"] = self.np_random.bit_generator.state
+        if self.world is not None:
+            state["episode"] = {
+                "world": self.world,
+                "world_seed": self._world_seed,
+                "copter": self.copter.snapshot(),
+                "sensor_rng": self._sensor_rng.bit_generator.state,
+                "trajectory": self._trajectory,
+                "path_length": self._path_length,
+                "steps": self._steps,
+                "collided": self._collided,
+                "success": self._success,
+                "remaining": self._remaining,
+            }
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        args = dict(state["init_args"])
+        self.__init__(**args)  # type: ignore[misc]
+        if state["np_random"] is not None:
+            self._np_random = np.random.default_rng()
+            self._np_random.bit_generator.state = state["np_random"]
+        ep = state["episode"]
+        if ep is not None:
+            self.world = ep["world"]
+            self.scene.build(self.world)
+            self.route = Route(self.world.route)
+            self._world_seed = ep["world_seed"]
+            self.copter.restore(ep["copter"])
+            self._sensor_rng = np.random.default_rng()
+            self._sensor_rng.bit_generator.state = ep["sensor_rng"]
+            self._trajectory = list(ep["trajectory"])
+            self._path_length = ep["path_length"]
+            self._steps = ep["steps"]
+            self._collided, self._success = ep["collided"], ep["success"]
+            self._remaining = ep["remaining"]
