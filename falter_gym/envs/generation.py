@@ -451,6 +451,13 @@ def world_from_grid(chars: np.ndarray, cell_size: float, cfg: WorldConfig, copte
     s, g = marker("S", start), marker("G", goal)
     world = finalize_world(prims, size, cfg, s, g, copter_radius, obstacles, name)
     if world is None:
+        occ = FloorMap(rasterize(prims, (int(math.ceil(size[1] / cfg.resolution)), int(math.ceil(size[0] / cfg.resolution))),
+                                 cfg.resolution, box_mask=np.array([k is Kind.WALL for k in prims.box_kinds])),
+                       cfg.resolution).inflated(copter_radius)
+        for label, p in (("start", s), ("goal", g)):
+            if not occ.is_free(p):
+                raise ValueError(f"map {name}: the {label} {p[:2].tolist()} lies within the copter radius "
+                                 f"{copter_radius} m of a wall or outside the map")
         raise ValueError(f"map {name}: the goal cannot be reached from the start by a copter of radius {copter_radius} m")
     return world
 

@@ -91,7 +91,13 @@ class TinyRendererBackend:
         tx, ty = intrinsics(cfg)
         n, f = cfg.near_plane, cfg.max_range
         self.near, self.far = n, f
-        self.projection = pb.computeProjectionMatrix(-n * tx, n * tx, -n * ty, n * ty, n, f, physicsClientId=client)
+        # TinyRenderer samples pixel (row i, col j) at the frustum's (j / W, (i + 1) / H) corner, not the
+        # centre (measured against rayTestBatch). Shift the frustum by half a pixel right and up so every
+        # pixel samples its centre ray, as DESIGN.md and the ray-cast backend define it.
+        dx, dy = n * tx / cfg.width, n * ty / cfg.height
+        self.projection = pb.computeProjectionMatrix(
+            -n * tx + dx, n * tx + dx, -n * ty + dy, n * ty + dy, n, f, physicsClientId=client
+        )
 
     def view_matrix(self, origin: np.ndarray, rotation: np.ndarray) -> list[float]:
         fwd, up = rotation[:, 0], rotation[:, 2]
