@@ -26,8 +26,14 @@ class ConfigError(ValueError):
     """A configuration value that is unknown, of the wrong type or out of range."""
 
 
-def param(default: Any, doc: str, *, choices: tuple[Any, ...] | None = None, low: float | None = None,
-          high: float | None = None) -> Any:
+def param(
+    default: Any,
+    doc: str,
+    *,
+    choices: tuple[Any, ...] | None = None,
+    low: float | None = None,
+    high: float | None = None,
+) -> Any:
     """A dataclass field with documentation and validation metadata."""
     meta = {"doc": doc, "choices": choices, "low": low, "high": high}
     if isinstance(default, (list, dict)) or dataclasses.is_dataclass(default):
@@ -99,9 +105,13 @@ def _check(value: Any, f: dataclasses.Field, name: str) -> None:
         if not isinstance(v, (int, float)) or isinstance(v, bool):
             continue
         if low is not None and v < low:
-            raise ConfigError(f"{name}: {v!r} is below the allowed range [{low}, {high if high is not None else 'inf'}]")
+            raise ConfigError(
+                f"{name}: {v!r} is below the allowed range [{low}, {high if high is not None else 'inf'}]"
+            )
         if high is not None and v > high:
-            raise ConfigError(f"{name}: {v!r} is above the allowed range [{low if low is not None else '-inf'}, {high}]")
+            raise ConfigError(
+                f"{name}: {v!r} is above the allowed range [{low if low is not None else '-inf'}, {high}]"
+            )
 
 
 def build(cls: type[T], data: Mapping[str, Any] | None = None, prefix: str = "") -> T:
@@ -111,9 +121,7 @@ def build(cls: type[T], data: Mapping[str, Any] | None = None, prefix: str = "")
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(data) - set(fields))
     if unknown:
-        raise ConfigError(
-            f"unknown config key {prefix}{unknown[0]!s}; allowed keys: {', '.join(sorted(fields))}"
-        )
+        raise ConfigError(f"unknown config key {prefix}{unknown[0]!s}; allowed keys: {', '.join(sorted(fields))}")
     kwargs = {}
     for key, value in data.items():
         name = prefix + key
@@ -181,7 +189,9 @@ def resolve_preset(name_or_path: str | os.PathLike[str], group: str) -> Path:
     preset = folder / f"{name_or_path}.yaml"
     if not preset.is_file():
         names = sorted(p.stem for p in folder.glob("*.yaml"))
-        raise ConfigError(f"unknown {group} preset {name_or_path!r}; allowed values: {', '.join(names)} or a .yaml path")
+        raise ConfigError(
+            f"unknown {group} preset {name_or_path!r}; allowed values: {', '.join(names)} or a .yaml path"
+        )
     return preset
 
 

@@ -33,7 +33,11 @@ def test_image_edge_is_the_field_of_view() -> None:
 
 def test_neighbouring_pixels_are_one_pixel_size_apart() -> None:
     d, w, h = 2.5, 64, 48
-    a, b, c = pixel_to_camera(10, 7, d, w, h), pixel_to_camera(11, 7, d, w, h), pixel_to_camera(10, 8, d, w, h)
+    a, b, c = (
+        pixel_to_camera(10, 7, d, w, h),
+        pixel_to_camera(11, 7, d, w, h),
+        pixel_to_camera(10, 8, d, w, h),
+    )
     assert a[1] - b[1] == pytest.approx(pixel_size(d, 57.0, w))
     assert a[2] - c[2] == pytest.approx(pixel_size(d, 43.0, h))
 

@@ -10,7 +10,7 @@ from falter_gym.envs.generation import CorridorConfig, RoomsConfig, WorldConfig
 from falter_gym.envs.sensor import SensorConfig
 
 SCENARIOS = ("rooms", "corridor", "map")
-DEPTH_BACKENDS = ("tiny",)
+DEPTH_BACKENDS = ("raycast", "tiny")
 
 
 @dataclass(frozen=True)
@@ -35,13 +35,15 @@ class EnvConfig:
     rooms: RoomsConfig = nested(RoomsConfig, "scenario 'rooms' layout")
     corridor: CorridorConfig = nested(CorridorConfig, "scenario 'corridor' layout")
     sensor: SensorConfig = nested(SensorConfig, "Kinect depth camera")
-    depth_backend: str = param("tiny", "depth renderer", choices=DEPTH_BACKENDS)
+    depth_backend: str = param(
+        "raycast", "depth renderer: exact analytic ray casting or pybullet TinyRenderer", choices=DEPTH_BACKENDS
+    )
     vehicle: str = param("l3me", "vehicle preset name (configs/vehicles) or YAML path")
     reward: RewardConfig = nested(RewardConfig, "reward terms")
     max_speed: float = param(1.5, "action scale for velocity set-points [m/s] (ch. 8)", low=0.05, high=10.0)
     max_yaw_rate: float = param(1.0, "action scale for the yaw-rate set-point [rad/s]", low=0.05, high=10.0)
     goal_radius: float = param(0.5, "success when the horizontal distance to the goal is below this [m]", low=0.05)
-    route_lookahead: float = param(1.5, "distance of the route waypoint ahead along the route [m]", low=0.1)
+    route_lookahead: float = param(1.0, "distance of the route waypoint ahead along the route [m]", low=0.1)
     physics_hz: int = param(240, "physics rate [Hz]", low=60, high=2000)
     agent_hz: int = param(15, "agent rate = depth frame rate [Hz] (ch. 4.2)", low=1, high=240)
 

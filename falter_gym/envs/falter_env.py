@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +19,7 @@ from falter_gym.envs.generation import generate_corridor, generate_rooms, world_
 from falter_gym.envs.quadrotor import Quadrotor
 from falter_gym.envs.route import Route
 from falter_gym.envs.scene import Scene
-from falter_gym.envs.sensor import DepthSensor, TinyRendererBackend, encode_depth
+from falter_gym.envs.sensor import DepthSensor, RayCastBackend, TinyRendererBackend, encode_depth
 from falter_gym.envs.vehicle import load_vehicle
 from falter_gym.envs.world import World
 
@@ -121,6 +123,11 @@ class FalterEnv(gym.Env):
     def __init__(self, render_mode: str | None = None, config: str | None = "default", **overrides: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r} not allowed; allowed values: None, human, rgb_array")
+        if render_mode == "human" and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            raise gym.error.Error(
+                "render_mode='human' opens the pybullet GUI and needs an X display (DISPLAY is "
+                "unset); use render_mode='rgb_array' on a headless machine"
+            )
         self._init_args = {"render_mode": render_mode, "config": config, **overrides}
         self.cfg: EnvConfig = load_env_config(config, **overrides)
         self.render_mode = render_mode
@@ -140,7 +147,8 @@ class FalterEnv(gym.Env):
         pb.setTimeStep(1.0 / self.cfg.physics_hz, physicsClientId=self.client)
         self.copter = Quadrotor(self.client, self.vehicle, 1.0 / self.cfg.physics_hz)
         self.scene = Scene(self.client)
-        self.sensor = DepthSensor(s, TinyRendererBackend(self.client, s))
+        backend = RayCastBackend(s) if self.cfg.depth_backend == "raycast" else TinyRendererBackend(self.client, s)
+        self.sensor = DepthSensor(s, backend)
         self._fixed_world: World | None = self._load_fixed_world()
         self.world: World | None = None
         self.route: Route | None = None
@@ -168,6 +176,11 @@ class FalterEnv(gym.Env):
         if cfg.scenario == "corridor":
             return generate_corridor(cfg.world, cfg.corridor, rng, radius)
         return generate_rooms(cfg.world, cfg.rooms, rng, radius)
+
+    def _build_world(self, world: World) -> None:
+        self.scene.build(world)
+        if isinstance(self.sensor.backend, RayCastBackend):
+            self.sensor.backend.set_world(world.primitives)
 
     # ------------------------------------------------------------------ gym API
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
@@ -215,13 +228,15 @@ class FalterEnv(gym.Env):
             self.render()
         return obs, float(reward), bool(collided or success), False, self._info()
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         self._world_seed = int(self.np_random.integers(2**31))
         world_rng = np.random.default_rng(self._world_seed)
         world = self._make_world(world_rng)
         if world is not self.world:
-            self.scene.build(world)
+            self._build_world(world)
         self.world = world
         self.route = Route(world.route)
         self._sensor_rng = np.random.default_rng(int(self.np_random.integers(2**31)))
@@ -236,6 +251,17 @@ class FalterEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, self._info()
+
+    def place(self, position: tuple[float, float, float], yaw: float) -> dict[str, np.ndarray]:
+        """Put the copter at rest, level, at ``position`` [m] and ``yaw`` [rad] in the current world
+        (for tests, figures and scripted scenes); returns the observation from there."""
+        if self.world is None or self.route is None:
+            raise RuntimeError("call reset() before place()")
+        self.copter.reset(tuple(float(v) for v in position), float(yaw))
+        pos = self.copter.position()
+        self._trajectory = [pos]
+        self._remaining = self.route.remaining(pos[:2])
+        return self._observe()
 
     # ------------------------------------------------------------------ observation
     def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
@@ -263,9 +289,7 @@ class FalterEnv(gym.Env):
         goal = self.world.goal - pos
         vel = self.copter.velocity_world()
         w = self.copter.angular_velocity_body()
-        state = np.array(
-            to_yaw_frame(wp) + to_yaw_frame(goal) + to_yaw_frame(vel) + [w[2], pos[2]], dtype=np.float32
-        )
+        state = np.array(to_yaw_frame(wp) + to_yaw_frame(goal) + to_yaw_frame(vel) + [w[2], pos[2]], dtype=np.float32)
         return np.clip(state, -_STATE_LIMITS, _STATE_LIMITS)
 
     def _info(self) -> dict[str, Any]:
@@ -297,8 +321,9 @@ class FalterEnv(gym.Env):
             raise RuntimeError("call reset() before render()")
         if self.render_mode == "human":
             pos = self.copter.position()
-            pb.resetDebugVisualizerCamera(2.5, math.degrees(self.copter.yaw()) - 90, -25, pos.tolist(),
-                                          physicsClientId=self.client)
+            pb.resetDebugVisualizerCamera(
+                2.5, math.degrees(self.copter.yaw()) - 90, -25, pos.tolist(), physicsClientId=self.client
+            )
             return None
         return self._render_rgb()
 
@@ -310,8 +335,16 @@ class FalterEnv(gym.Env):
         eye[2] = min(eye[2], self.world.wall_height - 0.1)  # type: ignore[union-attr]
         view = pb.computeViewMatrix(eye.tolist(), (pos + 0.8 * back).tolist(), [0, 0, 1], physicsClientId=self.client)
         proj = pb.computeProjectionMatrixFOV(70.0, width / height, 0.05, 30.0, physicsClientId=self.client)
-        _, _, rgba, _, _ = pb.getCameraImage(width, height, view, proj, shadow=0, renderer=pb.ER_TINY_RENDERER,
-                                             flags=pb.ER_NO_SEGMENTATION_MASK, physicsClientId=self.client)
+        _, _, rgba, _, _ = pb.getCameraImage(
+            width,
+            height,
+            view,
+            proj,
+            shadow=0,
+            renderer=pb.ER_TINY_RENDERER,
+            flags=pb.ER_NO_SEGMENTATION_MASK,
+            physicsClientId=self.client,
+        )
         frame = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3])
         inset = self.map_image(scale_px=max(2, int(160 / max(self.world.size))))  # type: ignore[union-attr]
         ih, iw = inset.shape[:2]
@@ -330,8 +363,13 @@ class FalterEnv(gym.Env):
         img = np.full(occ.shape + (3,), 255, np.uint8)
         img[occ] = (170, 120, 90)
         img[walls] = (40, 40, 40)
-        img = cv2.resize(img, None, fx=scale_px * world.floor_map.resolution, fy=scale_px * world.floor_map.resolution,
-                         interpolation=cv2.INTER_NEAREST)
+        img = cv2.resize(
+            img,
+            None,
+            fx=scale_px * world.floor_map.resolution,
+            fy=scale_px * world.floor_map.resolution,
+            interpolation=cv2.INTER_NEAREST,
+        )
         h = img.shape[0]
 
         def px(xy: np.ndarray) -> np.ndarray:
@@ -379,7 +417,7 @@ class FalterEnv(gym.Env):
         ep = state["episode"]
         if ep is not None:
             self.world = ep["world"]
-            self.scene.build(self.world)
+            self._build_world(self.world)
             self.route = Route(self.world.route)
             self._world_seed = ep["world_seed"]
             self.copter.restore(ep["copter"])

@@ -85,6 +85,9 @@ class WorldConfig:
     start_height: float = param(1.5, "start and goal height above the floor [m]", low=0.3)
     start_yaw_jitter_deg: float = param(30.0, "start yaw = route direction +/- this [deg]", low=0.0, high=180.0)
     max_attempts: int = param(50, "regeneration attempts before giving up", low=1)
+    route_margins: tuple[float, ...] = param(
+        (0.2, 0.1, 0.0), "clearances beyond the copter radius tried in turn for the long-term route [m]", low=0.0
+    )
     clutter: ClutterConfig = param(ClutterConfig(), "clutter of each kind")
 
 
@@ -97,8 +100,9 @@ def _count(rng: np.random.Generator, lo_hi: tuple[int, int]) -> int:
     return int(rng.integers(lo_hi[0], lo_hi[1] + 1))
 
 
-def add_wall(prims: Primitives, a: tuple[float, float], b: tuple[float, float], thickness: float,
-             height: float) -> None:
+def add_wall(
+    prims: Primitives, a: tuple[float, float], b: tuple[float, float], thickness: float, height: float
+) -> None:
     """An axis-aligned wall [m] from ``a`` to ``b`` (its centre line), floor to ``height``."""
     (x0, y0), (x1, y1) = a, b
     hx = max(abs(x1 - x0) / 2.0, thickness / 2.0)
@@ -106,8 +110,14 @@ def add_wall(prims: Primitives, a: tuple[float, float], b: tuple[float, float], 
     prims.add_box(((x0 + x1) / 2.0, (y0 + y1) / 2.0, height / 2.0), (hx, hy, height / 2.0), Kind.WALL)
 
 
-def add_wall_with_doors(prims: Primitives, a: tuple[float, float], b: tuple[float, float],
-                        doors: list[tuple[float, float]], thickness: float, height: float) -> None:
+def add_wall_with_doors(
+    prims: Primitives,
+    a: tuple[float, float],
+    b: tuple[float, float],
+    doors: list[tuple[float, float]],
+    thickness: float,
+    height: float,
+) -> None:
     """An axis-aligned wall with openings; ``doors`` are ``(offset along the wall, width)`` [m]."""
     length = math.hypot(b[0] - a[0], b[1] - a[1])
     ux, uy = (b[0] - a[0]) / length, (b[1] - a[1]) / length
@@ -127,8 +137,9 @@ def add_floor_and_ceiling(prims: Primitives, size: tuple[float, float], wall_hei
     prims.add_box((sx / 2.0, sy / 2.0, wall_height + 0.05), half, Kind.CEILING)
 
 
-def add_obstacle(prims: Primitives, kind: Kind, xy: tuple[float, float], dims: dict[str, float],
-                 obstacle_id: int, wall_height: float) -> None:
+def add_obstacle(
+    prims: Primitives, kind: Kind, xy: tuple[float, float], dims: dict[str, float], obstacle_id: int, wall_height: float
+) -> None:
     """One clutter obstacle of ``kind`` centred at ``xy`` [m]; ``dims`` as produced by ``_sample_dims``."""
     x, y = xy
     yaw = dims.get("yaw", 0.0)
@@ -144,8 +155,13 @@ def add_obstacle(prims: Primitives, kind: Kind, xy: tuple[float, float], dims: d
         leg = 0.03
         for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
             lx, ly = sx * (hx - leg), sy * (hy - leg)
-            prims.add_box((x + c * lx - s * ly, y + s * lx + c * ly, (h - 2 * top) / 2.0),
-                          (leg, leg, (h - 2 * top) / 2.0), kind, yaw, obstacle_id)
+            prims.add_box(
+                (x + c * lx - s * ly, y + s * lx + c * ly, (h - 2 * top) / 2.0),
+                (leg, leg, (h - 2 * top) / 2.0),
+                kind,
+                yaw,
+                obstacle_id,
+            )
     elif kind is Kind.HANGING:
         bottom = dims["bottom"]
         hz = (wall_height - bottom) / 2.0
@@ -162,17 +178,33 @@ def _sample_dims(kind: Kind, cfg: ClutterConfig, rng: np.random.Generator) -> di
     if kind is Kind.PILLAR:
         return {"radius": _uniform(rng, cfg.pillar_radius)}
     if kind is Kind.BOX:
-        return {"hx": _uniform(rng, cfg.box_half_size), "hy": _uniform(rng, cfg.box_half_size),
-                "height": _uniform(rng, cfg.box_height), "yaw": yaw}
+        return {
+            "hx": _uniform(rng, cfg.box_half_size),
+            "hy": _uniform(rng, cfg.box_half_size),
+            "height": _uniform(rng, cfg.box_height),
+            "yaw": yaw,
+        }
     if kind is Kind.TABLE:
-        return {"hx": float(rng.uniform(0.5, 0.8)), "hy": float(rng.uniform(0.3, 0.45)),
-                "height": _uniform(rng, cfg.table_height), "yaw": yaw}
+        return {
+            "hx": float(rng.uniform(0.5, 0.8)),
+            "hy": float(rng.uniform(0.3, 0.45)),
+            "height": _uniform(rng, cfg.table_height),
+            "yaw": yaw,
+        }
     if kind is Kind.HANGING:
-        return {"hx": float(rng.uniform(0.15, 0.6)), "hy": float(rng.uniform(0.3, 0.9)),
-                "bottom": _uniform(rng, cfg.hanging_bottom), "yaw": yaw}
+        return {
+            "hx": float(rng.uniform(0.15, 0.6)),
+            "hy": float(rng.uniform(0.3, 0.9)),
+            "bottom": _uniform(rng, cfg.hanging_bottom),
+            "yaw": yaw,
+        }
     if kind is Kind.LOW:
-        return {"hx": float(rng.uniform(0.2, 0.6)), "hy": float(rng.uniform(0.3, 0.9)),
-                "top": _uniform(rng, cfg.low_top), "yaw": yaw}
+        return {
+            "hx": float(rng.uniform(0.2, 0.6)),
+            "hy": float(rng.uniform(0.3, 0.9)),
+            "top": _uniform(rng, cfg.low_top),
+            "yaw": yaw,
+        }
     raise ValueError(f"unknown clutter kind {kind!r}")
 
 
@@ -192,36 +224,67 @@ def blocks_2d(prims: Primitives, wall_height: float, vertical_clearance: float) 
     return box_mask, cgap < vertical_clearance
 
 
-def finalize_world(prims: Primitives, size: tuple[float, float], cfg: WorldConfig, start: np.ndarray,
-                   goal: np.ndarray, copter_radius: float, obstacles: list[Obstacle], name: str,
-                   start_yaw: float | None = None, rng: np.random.Generator | None = None) -> World | None:
+def finalize_world(
+    prims: Primitives,
+    size: tuple[float, float],
+    cfg: WorldConfig,
+    start: np.ndarray,
+    goal: np.ndarray,
+    copter_radius: float,
+    obstacles: list[Obstacle],
+    name: str,
+    start_yaw: float | None = None,
+    rng: np.random.Generator | None = None,
+) -> World | None:
     """Compute floor map, occupancy, route and shortest path; None when start and goal are disconnected."""
     res = cfg.resolution
     shape = (int(math.ceil(size[1] / res)), int(math.ceil(size[0] / res)))
     walls = np.array([k is Kind.WALL for k in prims.box_kinds], dtype=bool)
-    floor_map = FloorMap(rasterize(prims, shape, res, box_mask=walls, cylinder_mask=np.zeros(prims.n_cylinders, bool)), res)
+    floor_map = FloorMap(
+        rasterize(prims, shape, res, box_mask=walls, cylinder_mask=np.zeros(prims.n_cylinders, bool)), res
+    )
     box_block, cyl_block = blocks_2d(prims, cfg.wall_height, cfg.clutter.vertical_clearance)
     occupancy = FloorMap(rasterize(prims, shape, res, box_mask=box_block | walls, cylinder_mask=cyl_block), res)
     true_inflated = occupancy.inflated(copter_radius)
     shortest = true_inflated.path_length_m(start, goal)
     if shortest is None:
         return None
-    route = floor_map.inflated(copter_radius).shortest_path(start, goal)
+    route = None
+    for margin in cfg.route_margins:
+        route = floor_map.inflated(copter_radius + margin).shortest_path(start, goal)
+        if route is not None:
+            break
     if route is None:
         return None
     if start_yaw is None:
         d = route[1] - route[0]
         jitter = math.radians(cfg.start_yaw_jitter_deg)
         start_yaw = math.atan2(d[1], d[0]) + (float(rng.uniform(-jitter, jitter)) if rng is not None else 0.0)
-    return World(size=size, wall_height=cfg.wall_height, primitives=prims, floor_map=floor_map,
-                 occupancy=occupancy, start=np.asarray(start, float), start_yaw=float(start_yaw),
-                 goal=np.asarray(goal, float), route=route, shortest_path_length=float(shortest),
-                 obstacles=obstacles, name=name)
+    return World(
+        size=size,
+        wall_height=cfg.wall_height,
+        primitives=prims,
+        floor_map=floor_map,
+        occupancy=occupancy,
+        start=np.asarray(start, float),
+        start_yaw=float(start_yaw),
+        goal=np.asarray(goal, float),
+        route=route,
+        shortest_path_length=float(shortest),
+        obstacles=obstacles,
+        name=name,
+    )
 
 
-def _place_clutter(rng: np.random.Generator, cfg: WorldConfig, base: Primitives, size: tuple[float, float],
-                   regions: list[tuple[float, float, float, float]], keep_free: list[tuple[float, float, float]],
-                   spans: list[tuple[float, float, float, float]]) -> tuple[Primitives, list[Obstacle]]:
+def _place_clutter(
+    rng: np.random.Generator,
+    cfg: WorldConfig,
+    base: Primitives,
+    size: tuple[float, float],
+    regions: list[tuple[float, float, float, float]],
+    keep_free: list[tuple[float, float, float]],
+    spans: list[tuple[float, float, float, float]],
+) -> tuple[Primitives, list[Obstacle]]:
     """Sample clutter into ``regions`` (x0, y0, x1, y1) [m] away from walls and ``keep_free`` discs.
 
     ``spans`` are corridor rectangles across which hanging/low obstacles may stretch wall to wall.
@@ -234,8 +297,13 @@ def _place_clutter(rng: np.random.Generator, cfg: WorldConfig, base: Primitives,
     areas = np.array([(r[2] - r[0]) * (r[3] - r[1]) for r in regions])
     clutter = Primitives()
     obstacles: list[Obstacle] = []
-    counts = {Kind.PILLAR: cc.pillars, Kind.BOX: cc.boxes, Kind.TABLE: cc.tables, Kind.HANGING: cc.hanging,
-              Kind.LOW: cc.low}
+    counts = {
+        Kind.PILLAR: cc.pillars,
+        Kind.BOX: cc.boxes,
+        Kind.TABLE: cc.tables,
+        Kind.HANGING: cc.hanging,
+        Kind.LOW: cc.low,
+    }
     for kind in CLUTTER_KINDS:
         for _ in range(_count(rng, counts[kind])):
             oid = len(obstacles)
@@ -249,8 +317,11 @@ def _place_clutter(rng: np.random.Generator, cfg: WorldConfig, base: Primitives,
                     half_w = ((y1 - y0) if along_x else (x1 - x0)) / 2.0 - 0.02
                     t = float(rng.uniform(0.15, 0.35))
                     d = dict(dims, hx=t if along_x else half_w, hy=half_w if along_x else t, yaw=0.0)
-                    xy = (float(rng.uniform(x0 + 1.0, x1 - 1.0)), (y0 + y1) / 2.0) if along_x else (
-                        (x0 + x1) / 2.0, float(rng.uniform(y0 + 1.0, y1 - 1.0)))
+                    xy = (
+                        (float(rng.uniform(x0 + 1.0, x1 - 1.0)), (y0 + y1) / 2.0)
+                        if along_x
+                        else ((x0 + x1) / 2.0, float(rng.uniform(y0 + 1.0, y1 - 1.0)))
+                    )
                     check = False
                 else:
                     x0, y0, x1, y1 = regions[int(rng.choice(len(regions), p=areas / areas.sum()))]
@@ -333,38 +404,53 @@ def generate_rooms(cfg: WorldConfig, rooms: RoomsConfig, rng: np.random.Generato
         keep = [(start[0], start[1], cfg.clutter.clearance), (goal[0], goal[1], cfg.clutter.clearance)]
         keep += [(x, y, cfg.clutter.door_clearance) for x, y in door_points]
         for _clutter_try in range(5):
-            clutter, obstacles = _place_clutter(rng, cfg, prims, (sx, sy), regions, keep,
-                                                spans=[(0.0, c_lo, sx, c_hi)])
+            clutter, obstacles = _place_clutter(rng, cfg, prims, (sx, sy), regions, keep, spans=[(0.0, c_lo, sx, c_hi)])
             full = Primitives()
             full.extend(prims)
             full.extend(clutter)
             world = finalize_world(full, (sx, sy), cfg, start, goal, copter_radius, obstacles, "rooms", rng=rng)
             if world is not None:
+                world.rooms = room_rects
                 return world
     raise RuntimeError(f"no feasible rooms world after {cfg.max_attempts} attempts; loosen the clutter config")
 
 
-def generate_corridor(cfg: WorldConfig, corridor: CorridorConfig, rng: np.random.Generator,
-                      copter_radius: float) -> World:
+def generate_corridor(
+    cfg: WorldConfig, corridor: CorridorConfig, rng: np.random.Generator, copter_radius: float
+) -> World:
     """A cluttered corridor along +x; start near x = 0, goal at the far end."""
     length, width = corridor.length, corridor.width
     t, h = cfg.wall_thickness, cfg.wall_height
     for _ in range(cfg.max_attempts):
         prims = Primitives()
         add_floor_and_ceiling(prims, (length, width), h)
-        for a, b in (((0, 0), (length, 0)), ((0, width), (length, width)), ((0, 0), (0, width)),
-                     ((length, 0), (length, width))):
+        for a, b in (
+            ((0, 0), (length, 0)),
+            ((0, width), (length, width)),
+            ((0, 0), (0, width)),
+            ((length, 0), (length, width)),
+        ):
             add_wall(prims, a, b, t, h)
         start = np.array([1.0, width / 2.0, cfg.start_height])
         goal = np.array([length - 1.0, width / 2.0, cfg.start_height])
         keep = [(start[0], start[1], cfg.clutter.clearance), (goal[0], goal[1], 0.8)]
         region = [(2.0, 0.3, length - 1.5, width - 0.3)]
-        clutter, obstacles = _place_clutter(rng, cfg, prims, (length, width), region, keep,
-                                            spans=[(0.0, 0.0, length, width)])
+        clutter, obstacles = _place_clutter(
+            rng, cfg, prims, (length, width), region, keep, spans=[(0.0, 0.0, length, width)]
+        )
         prims.extend(clutter)
         jitter = math.radians(min(cfg.start_yaw_jitter_deg, 15.0))
-        world = finalize_world(prims, (length, width), cfg, start, goal, copter_radius, obstacles, "corridor",
-                               start_yaw=float(rng.uniform(-jitter, jitter)))
+        world = finalize_world(
+            prims,
+            (length, width),
+            cfg,
+            start,
+            goal,
+            copter_radius,
+            obstacles,
+            "corridor",
+            start_yaw=float(rng.uniform(-jitter, jitter)),
+        )
         if world is not None:
             return world
     raise RuntimeError(f"no feasible corridor after {cfg.max_attempts} attempts; loosen the clutter config")
@@ -413,8 +499,15 @@ def _cell_rect_xy(rect: tuple[int, int, int, int], n_rows: int, cell: float) -> 
     return (x0 + x1) / 2.0, (y0 + y1) / 2.0, (x1 - x0) / 2.0, (y1 - y0) / 2.0
 
 
-def world_from_grid(chars: np.ndarray, cell_size: float, cfg: WorldConfig, copter_radius: float,
-                    name: str = "custom", start: np.ndarray | None = None, goal: np.ndarray | None = None) -> World:
+def world_from_grid(
+    chars: np.ndarray,
+    cell_size: float,
+    cfg: WorldConfig,
+    copter_radius: float,
+    name: str = "custom",
+    start: np.ndarray | None = None,
+    goal: np.ndarray | None = None,
+) -> World:
     """A world from a character grid (``TEXT_LEGEND``), row 0 at the north (max y) edge."""
     n_rows, n_cols = chars.shape
     size = (n_cols * cell_size, n_rows * cell_size)
@@ -451,18 +544,30 @@ def world_from_grid(chars: np.ndarray, cell_size: float, cfg: WorldConfig, copte
     s, g = marker("S", start), marker("G", goal)
     world = finalize_world(prims, size, cfg, s, g, copter_radius, obstacles, name)
     if world is None:
-        occ = FloorMap(rasterize(prims, (int(math.ceil(size[1] / cfg.resolution)), int(math.ceil(size[0] / cfg.resolution))),
-                                 cfg.resolution, box_mask=np.array([k is Kind.WALL for k in prims.box_kinds])),
-                       cfg.resolution).inflated(copter_radius)
+        occ = FloorMap(
+            rasterize(
+                prims,
+                (int(math.ceil(size[1] / cfg.resolution)), int(math.ceil(size[0] / cfg.resolution))),
+                cfg.resolution,
+                box_mask=np.array([k is Kind.WALL for k in prims.box_kinds]),
+            ),
+            cfg.resolution,
+        ).inflated(copter_radius)
         for label, p in (("start", s), ("goal", g)):
             if not occ.is_free(p):
-                raise ValueError(f"map {name}: the {label} {p[:2].tolist()} lies within the copter radius "
-                                 f"{copter_radius} m of a wall or outside the map")
-        raise ValueError(f"map {name}: the goal cannot be reached from the start by a copter of radius {copter_radius} m")
+                raise ValueError(
+                    f"map {name}: the {label} {p[:2].tolist()} lies within the copter radius "
+                    f"{copter_radius} m of a wall or outside the map"
+                )
+        raise ValueError(
+            f"map {name}: the goal cannot be reached from the start by a copter of radius {copter_radius} m"
+        )
     return world
 
 
-def world_from_text(text: str, cell_size: float, cfg: WorldConfig, copter_radius: float, name: str = "text-map") -> World:
+def world_from_text(
+    text: str, cell_size: float, cfg: WorldConfig, copter_radius: float, name: str = "text-map"
+) -> World:
     """A world from a text map, one character a cell (see ``TEXT_LEGEND``), ``cell_size`` [m]."""
     lines = [ln.rstrip("\n") for ln in text.strip("\n").splitlines()]
     width = max(len(ln) for ln in lines)
@@ -473,8 +578,14 @@ def world_from_text(text: str, cell_size: float, cfg: WorldConfig, copter_radius
     return world_from_grid(chars, cell_size, cfg, copter_radius, name)
 
 
-def world_from_png(path: str | Path, metres_per_pixel: float, cfg: WorldConfig, copter_radius: float,
-                   start: np.ndarray | None = None, goal: np.ndarray | None = None) -> World:
+def world_from_png(
+    path: str | Path,
+    metres_per_pixel: float,
+    cfg: WorldConfig,
+    copter_radius: float,
+    start: np.ndarray | None = None,
+    goal: np.ndarray | None = None,
+) -> World:
     """A world from a PNG floor plan: dark (< 128 grey) = wall; a pure-green pixel marks the start and
     a pure-red pixel the goal unless ``start`` / ``goal`` (world [m]) are given."""
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)

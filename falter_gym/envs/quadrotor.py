@@ -240,5 +240,6 @@ class Quadrotor:
         )
         cd = self.vehicle.drag_coefficient
         if cd > 0.0:
-            pb.applyExternalForce(body, -1, (-cd * lin[0], -cd * lin[1], -cd * lin[2]), pos, pb.WORLD_FRAME,
-                                  physicsClientId=c)
+            pb.applyExternalForce(
+                body, -1, (-cd * lin[0], -cd * lin[1], -cd * lin[2]), pos, pb.WORLD_FRAME, physicsClientId=c
+            )

@@ -32,9 +32,17 @@ the clipped solid's projected bounding rectangle ``[u, v] = [y/x, z/x]`` selects
 hit it (exact: a beam hitting the solid at a z-depth in that range passes through the clipped solid).
 For the usual pinhole grid (``y/x`` depends only on the column, ``z/x`` only on the row) the rectangle
 is a row range times a column range; other direction arrays fall back to a per-pixel rectangle test.
+The numba backend also visits primitives front to back and skips beams that already hit something
+nearer than the primitive's nearest point.
 
-Two backends compute the same thing: ``"numba"`` (a compiled loop, ``cache=True``; used when numba is
-importable) and ``"numpy"`` (vectorised over (beam, primitive) pairs; the fallback).
+Two backends compute the same thing: ``"numba"`` (a compiled loop, ``cache=True``, so the ~2 s compile
+happens once per installation and later processes load it in ~0.3 s; used when numba is importable)
+and ``"numpy"`` (vectorised over (beam, primitive) pairs; the fallback). Measured on one core with a
+16 x 12 m room of 60 boxes and 10 cylinders (``benchmarks/raycast_speed.py``): numba ~0.12 ms per
+64x48 frame and ~9 ms per 640x480 frame; numpy ~1.2 ms and ~130 ms.
+
+Usage: one ``RayCaster`` per world (construction is cheap, O(primitives)); ``depth`` is pure
+and re-entrant (the numba kernel releases the GIL).
 """
 
 from __future__ import annotations
@@ -57,13 +65,15 @@ Backend = Literal["auto", "numba", "numpy"]
 #: Near clipping distance [m] used only for culling (a ray hitting a solid closer than this still
 #: passes through the clipped solid unless the solid is thinner than this).
 _NEAR = 1e-6
-#: Relative widening of the culling rectangle, so that rounding never culls a beam that hits.
-_RECT_MARGIN = 1e-7
+#: Relative widening of the culling rectangle [tangent units, ~1e-5 rad], so that rounding and a rotation
+#: that is orthonormal only to ``_ORTHO_TOL`` never cull a beam that hits.
+_RECT_MARGIN = 1e-5
+#: How far ``rotation.T @ rotation`` may be from the identity (the culling relies on ``rotation.T`` being
+#: its inverse).
+_ORTHO_TOL = 1e-6
 
 # Corner k of a box has local offset (+-hx, +-hy, +-hz) with the signs from bits 0, 1, 2 of k.
-_CORNER_SIGNS = np.array(
-    [[(k & 1) * 2 - 1, (k >> 1 & 1) * 2 - 1, (k >> 2 & 1) * 2 - 1] for k in range(8)], float
-)
+_CORNER_SIGNS = np.array([[(k & 1) * 2 - 1, (k >> 1 & 1) * 2 - 1, (k >> 2 & 1) * 2 - 1] for k in range(8)], float)
 # The 12 edges: corners differing in exactly one bit.
 _EDGES = np.array([(k, k | b) for k in range(8) for b in (1, 2, 4) if not k & b], dtype=np.int64)
 
@@ -82,8 +92,10 @@ def beam_directions(width: int, height: int, hfov_deg: float = 57.0, vfov_deg: f
         raise ValueError(f"fields of view must be in (0, 180) deg, got {hfov_deg}, {vfov_deg}")
     ty = np.tan(np.radians(hfov_deg) / 2.0)
     tz = np.tan(np.radians(vfov_deg) / 2.0)
-    cols = -ty * ((2.0 * np.arange(width) + 1.0) / width - 1.0)
-    rows = tz * (1.0 - (2.0 * np.arange(height) + 1.0) / height)
+    # Same as the formula above, written with an exact integer numerator so that the grid is exactly
+    # symmetric about the optical axis (and an odd grid has a beam exactly on it).
+    cols = ty * ((width - 1.0 - 2.0 * np.arange(width)) / width)
+    rows = tz * ((height - 1.0 - 2.0 * np.arange(height)) / height)
     out = np.empty((height, width, 3))
     out[..., 0] = 1.0
     out[..., 1] = cols[None, :]
@@ -102,16 +114,17 @@ def _jit(fn):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _nb_clip_rect(cam: np.ndarray, near: float, far: float, rect: np.ndarray) -> bool:
+def _nb_clip_rect(cam: np.ndarray, near: float, far: float, rect: np.ndarray) -> float:
     """Projected bounds of a box (corners ``cam`` (8,3), camera frame) clipped to ``near<=x<=far``.
 
-    Writes ``[umin, umax, vmin, vmax]`` of ``(y/x, z/x)`` into ``rect``; returns False if nothing is left.
+    Writes ``[umin, umax, vmin, vmax]`` of ``(y/x, z/x)`` into ``rect`` and returns the smallest ``x``
+    [m] of the clipped solid (``inf`` if nothing is left).
     """
     umin = np.inf
     umax = -np.inf
     vmin = np.inf
     vmax = -np.inf
-    found = False
+    xmin = np.inf
     for k in range(8):
         x = cam[k, 0]
         if near <= x <= far:
@@ -121,7 +134,7 @@ def _nb_clip_rect(cam: np.ndarray, near: float, far: float, rect: np.ndarray) ->
             umax = max(umax, u)
             vmin = min(vmin, v)
             vmax = max(vmax, v)
-            found = True
+            xmin = min(xmin, x)
     for k in range(8):
         for b in range(3):
             bit = 1 << b
@@ -140,46 +153,12 @@ def _nb_clip_rect(cam: np.ndarray, near: float, far: float, rect: np.ndarray) ->
                     umax = max(umax, u)
                     vmin = min(vmin, v)
                     vmax = max(vmax, v)
-                    found = True
+                    xmin = min(xmin, c)
     rect[0] = umin - _RECT_MARGIN * (1.0 + abs(umin))
     rect[1] = umax + _RECT_MARGIN * (1.0 + abs(umax))
     rect[2] = vmin - _RECT_MARGIN * (1.0 + abs(vmin))
     rect[3] = vmax + _RECT_MARGIN * (1.0 + abs(vmax))
-    return found
-
-
-@_jit
-def _nb_candidates(
-    rect: np.ndarray,
-    separable: bool,
-    u_col: np.ndarray,
-    v_row: np.ndarray,
-    u_pix: np.ndarray,
-    v_pix: np.ndarray,
-    idx: np.ndarray,
-) -> int:
-    """Fill ``idx`` with the flat indices of beams whose ``(u, v)`` lies in ``rect``; return their count."""
-    n = 0
-    h = v_row.shape[0]
-    w = u_col.shape[0]
-    if separable:
-        for i in range(h):
-            v = v_row[i]
-            if v < rect[2] or v > rect[3]:
-                continue
-            for j in range(w):
-                u = u_col[j]
-                if rect[0] <= u <= rect[1]:
-                    idx[n] = i * w + j
-                    n += 1
-    else:
-        for p in range(u_pix.shape[0]):
-            u = u_pix[p]
-            v = v_pix[p]
-            if rect[0] <= u <= rect[1] and rect[2] <= v <= rect[3]:
-                idx[n] = p
-                n += 1
-    return n
+    return xmin
 
 
 @_jit
@@ -199,11 +178,42 @@ def _nb_slab(o: float, d: float, h: float, tmin: float, tmax: float) -> tuple[fl
 
 
 @_jit
+def _nb_hit(kind: int, o: np.ndarray, ext: np.ndarray, dx: float, dy: float, dz: float) -> float:
+    """Ray parameter of the first point of a primitive on ``o + t d``, ``t >= 0`` (``inf``: miss).
+
+    ``o`` is the ray origin in the primitive's frame; ``kind`` 0: box with half extents ``ext``;
+    ``kind`` 1: upright cylinder with ``ext = [radius, radius, hz]``.
+    """
+    if kind == 0:
+        tmin, tmax = _nb_slab(o[0], dx, ext[0], -np.inf, np.inf)
+        tmin, tmax = _nb_slab(o[1], dy, ext[1], tmin, tmax)
+    else:
+        a = dx * dx + dy * dy
+        cc = o[0] * o[0] + o[1] * o[1] - ext[0] * ext[0]
+        if a == 0.0:
+            if cc > 0.0:
+                return np.inf
+            tmin = -np.inf
+            tmax = np.inf
+        else:
+            b = o[0] * dx + o[1] * dy
+            disc = b * b - a * cc
+            if disc < 0.0:
+                return np.inf
+            sq = np.sqrt(disc)
+            tmin = (-b - sq) / a
+            tmax = (-b + sq) / a
+    tmin, tmax = _nb_slab(o[2], dz, ext[2], tmin, tmax)
+    if tmin > tmax or tmax <= 0.0:
+        return np.inf
+    return max(tmin, 0.0)
+
+
+@_jit
 def _nb_render(
     origin: np.ndarray,
     rot: np.ndarray,
     dirs: np.ndarray,
-    width: int,
     max_range: float,
     boxes: np.ndarray,
     box_trig: np.ndarray,
@@ -211,111 +221,148 @@ def _nb_render(
     cyls: np.ndarray,
     cyl_corners: np.ndarray,
     out: np.ndarray,
-) -> None:
-    """Write the z-depth [m] of every beam of ``dirs`` (P,3, camera frame, rows of ``width``) into ``out``."""
-    npix = dirs.shape[0]
-    # World directions, forward components and projections (u, v) = (y/x, z/x) of every beam.
-    dw = np.empty((npix, 3))
-    fwd = np.empty(npix)
-    u_pix = np.empty(npix)
-    v_pix = np.empty(npix)
-    for p in range(npix):
-        dx = dirs[p, 0]
-        dy = dirs[p, 1]
-        dz = dirs[p, 2]
-        for r in range(3):
-            dw[p, r] = rot[r, 0] * dx + rot[r, 1] * dy + rot[r, 2] * dz
-        fwd[p] = dx
-        u_pix[p] = dy / dx
-        v_pix[p] = dz / dx
-        out[p] = np.inf
-    u_col = u_pix[:width].copy()
-    v_row = v_pix[::width].copy()
-    separable = True
-    for p in range(npix):
-        if u_pix[p] != u_col[p % width] or v_pix[p] != v_row[p // width]:
-            separable = False
-            break
+) -> int:
+    """Write the z-depth [m] of every beam of ``dirs`` (H,W,3, camera frame) into ``out`` (H,W).
 
-    ox0 = origin[0]
-    oy0 = origin[1]
-    oz0 = origin[2]
+    Returns 0, or -1 if a beam has a non-positive forward component (``out`` is then undefined).
+    """
+    height, width = out.shape
+    # A beam is used as (1, u, v) = d / d_x, so that its ray parameter is the z-depth.
+    u_col = np.empty(width)
+    v_row = np.empty(height)
+    for j in range(width):
+        u_col[j] = dirs[0, j, 1] / dirs[0, j, 0]
+    for i in range(height):
+        v_row[i] = dirs[i, 0, 2] / dirs[i, 0, 0]
+    separable = True
+    for i in range(height):
+        for j in range(width):
+            dx = dirs[i, j, 0]
+            if not dx > 0.0:
+                return -1
+            if dx == 1.0:
+                separable &= dirs[i, j, 1] == u_col[j] and dirs[i, j, 2] == v_row[i]
+            else:
+                separable &= dirs[i, j, 1] / dx == u_col[j] and dirs[i, j, 2] / dx == v_row[i]
+            out[i, j] = np.inf
+    if separable:
+        u_pix = np.empty((1, 1))
+        v_pix = np.empty((1, 1))
+    else:
+        u_pix = np.empty((height, width))
+        v_pix = np.empty((height, width))
+        for i in range(height):
+            for j in range(width):
+                u_pix[i, j] = dirs[i, j, 1] / dirs[i, j, 0]
+                v_pix[i, j] = dirs[i, j, 2] / dirs[i, j, 0]
+
+    # Pass 1: cull, and per visible primitive its culling rectangle and nearest possible z-depth.
+    nb = boxes.shape[0]
+    n = nb + cyls.shape[0]
+    rects = np.empty((n, 4))
+    zmins = np.full(n, np.inf)
+    locs = np.empty((n, 3))  # origin in the primitive's frame
     cam = np.empty((8, 3))
     rect = np.empty(4)
-    idx = np.empty(npix, dtype=np.int64)
+    for k in range(n):
+        if k < nb:
+            c = box_trig[k, 0]
+            s = box_trig[k, 1]
+            px = origin[0] - boxes[k, 0]
+            py = origin[1] - boxes[k, 1]
+            locs[k, 0] = c * px + s * py
+            locs[k, 1] = -s * px + c * py
+            locs[k, 2] = origin[2] - boxes[k, 2]
+            inside = (
+                abs(locs[k, 0]) <= boxes[k, 3] and abs(locs[k, 1]) <= boxes[k, 4] and abs(locs[k, 2]) <= boxes[k, 5]
+            )
+            corners = box_corners[k]
+        else:
+            m = k - nb
+            for r in range(3):
+                locs[k, r] = origin[r] - cyls[m, r]
+            inside = locs[k, 0] ** 2 + locs[k, 1] ** 2 <= cyls[m, 3] ** 2 and abs(locs[k, 2]) <= cyls[m, 4]
+            corners = cyl_corners[m]
+        if inside:  # every beam starts inside: no culling, depth 0 everywhere
+            rects[k, 0] = -np.inf
+            rects[k, 1] = np.inf
+            rects[k, 2] = -np.inf
+            rects[k, 3] = np.inf
+            zmins[k] = 0.0
+            continue
+        for q in range(8):
+            ex = corners[q, 0] - origin[0]
+            ey = corners[q, 1] - origin[1]
+            ez = corners[q, 2] - origin[2]
+            for r in range(3):  # camera = rot^T (world - origin)
+                cam[q, r] = rot[0, r] * ex + rot[1, r] * ey + rot[2, r] * ez
+        zmin = _nb_clip_rect(cam, _NEAR, max_range, rect)
+        if zmin <= max_range:
+            rects[k, :] = rect
+            zmins[k] = zmin
 
-    for kind in range(2):
-        count = boxes.shape[0] if kind == 0 else cyls.shape[0]
-        for k in range(count):
-            # Origin in the primitive's frame (a cylinder's frame is axis aligned).
-            if kind == 0:
-                c = box_trig[k, 0]
-                s = box_trig[k, 1]
-                px = ox0 - boxes[k, 0]
-                py = oy0 - boxes[k, 1]
-                lox = c * px + s * py
-                loy = -s * px + c * py
-                loz = oz0 - boxes[k, 2]
-                hx = boxes[k, 3]
-                hy = boxes[k, 4]
-                hz = boxes[k, 5]
-                inside = abs(lox) <= hx and abs(loy) <= hy and abs(loz) <= hz
-                corners = box_corners[k]
-            else:
-                c = 1.0
-                s = 0.0
-                lox = ox0 - cyls[k, 0]
-                loy = oy0 - cyls[k, 1]
-                loz = oz0 - cyls[k, 2]
-                rad = cyls[k, 3]
-                hz = cyls[k, 4]
-                inside = lox * lox + loy * loy <= rad * rad and abs(loz) <= hz
-                corners = cyl_corners[k]
-            if inside:  # every beam starts inside: no culling
-                rect[0] = -np.inf
-                rect[1] = np.inf
-                rect[2] = -np.inf
-                rect[3] = np.inf
-            else:
-                for q in range(8):
-                    ex = corners[q, 0] - ox0
-                    ey = corners[q, 1] - oy0
-                    ez = corners[q, 2] - oz0
-                    for r in range(3):  # camera = rot^T (world - origin)
-                        cam[q, r] = rot[0, r] * ex + rot[1, r] * ey + rot[2, r] * ez
-                if not _nb_clip_rect(cam, _NEAR, max_range, rect):
+    # Pass 2: front to back, so that beams already nearer than a primitive's nearest point skip it.
+    order = np.argsort(zmins)
+    o = np.empty(3)
+    ext = np.empty(3)
+    r0 = np.empty(3)
+    r1 = np.empty(3)
+    r2 = np.empty(3)
+    for k in order:
+        zmin = zmins[k]
+        if zmin == np.inf:
+            break
+        if k < nb:
+            kind = 0
+            c = box_trig[k, 0]
+            s = box_trig[k, 1]
+            for r in range(3):
+                ext[r] = boxes[k, 3 + r]
+        else:
+            kind = 1
+            c = 1.0
+            s = 0.0
+            ext[0] = cyls[k - nb, 3]
+            ext[1] = cyls[k - nb, 3]
+            ext[2] = cyls[k - nb, 4]
+        o[:] = locs[k]
+        # Camera axes in the primitive's frame: beam (1, u, v) has direction r0 + u r1 + v r2 there.
+        for a, col in ((r0, 0), (r1, 1), (r2, 2)):
+            a[0] = c * rot[0, col] + s * rot[1, col]
+            a[1] = -s * rot[0, col] + c * rot[1, col]
+            a[2] = rot[2, col]
+        umin = rects[k, 0]
+        umax = rects[k, 1]
+        vmin = rects[k, 2]
+        vmax = rects[k, 3]
+        for i in range(height):
+            if separable:
+                v = v_row[i]
+                if v < vmin or v > vmax:
                     continue
-            n = _nb_candidates(rect, separable, u_col, v_row, u_pix, v_pix, idx)
-            for q in range(n):
-                p = idx[q]
-                dx = dw[p, 0]
-                dy = dw[p, 1]
-                dz = dw[p, 2]
-                if kind == 0:
-                    tmin, tmax = _nb_slab(lox, c * dx + s * dy, hx, -np.inf, np.inf)
-                    tmin, tmax = _nb_slab(loy, -s * dx + c * dy, hy, tmin, tmax)
+            for j in range(width):
+                if out[i, j] <= zmin:
+                    continue
+                if separable:
+                    u = u_col[j]
+                    if u < umin or u > umax:
+                        continue
                 else:
-                    a = dx * dx + dy * dy
-                    cc = lox * lox + loy * loy - rad * rad
-                    if a == 0.0:
-                        if cc > 0.0:
-                            continue
-                        tmin = -np.inf
-                        tmax = np.inf
-                    else:
-                        b = lox * dx + loy * dy
-                        disc = b * b - a * cc
-                        if disc < 0.0:
-                            continue
-                        sq = np.sqrt(disc)
-                        tmin = (-b - sq) / a
-                        tmax = (-b + sq) / a
-                tmin, tmax = _nb_slab(loz, dz, hz, tmin, tmax)
-                if tmin > tmax or tmax <= 0.0:
-                    continue
-                z = max(tmin, 0.0) * fwd[p]
-                if z <= max_range and z < out[p]:
-                    out[p] = z
+                    u = u_pix[i, j]
+                    v = v_pix[i, j]
+                    if u < umin or u > umax or v < vmin or v > vmax:
+                        continue
+                z = _nb_hit(
+                    kind,
+                    o,
+                    ext,
+                    r0[0] + u * r1[0] + v * r2[0],
+                    r0[1] + u * r1[1] + v * r2[1],
+                    r0[2] + u * r1[2] + v * r2[2],
+                )
+                if z <= max_range and z < out[i, j]:
+                    out[i, j] = z
+    return 0
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -384,13 +431,14 @@ def _np_render(
     cyls: np.ndarray,
     cyl_corners: np.ndarray,
 ) -> np.ndarray:
-    """numpy twin of :func:`_nb_render`; returns the z-depths (P,) [m]."""
+    """numpy twin of :func:`_nb_render` for beams ``dirs`` (P,3) in rows of ``width``; z-depths (P,) [m]."""
     npix = dirs.shape[0]
     nb = boxes.shape[0]
-    dw = dirs @ rot.T
     fwd = dirs[:, 0]
     u_pix = dirs[:, 1] / fwd
     v_pix = dirs[:, 2] / fwd
+    # A beam is used as (1, u, v) = d / d_x, so that its ray parameter is the z-depth.
+    dw = rot[:, 0] + u_pix[:, None] * rot[:, 1] + v_pix[:, None] * rot[:, 2]
     out = np.full(npix, np.inf)
     if nb + cyls.shape[0] == 0:
         return out
@@ -419,9 +467,9 @@ def _np_render(
     u_col = u_pix[:width]
     v_row = v_pix[::width]
     height = npix // width
-    if np.array_equal(
-        u_pix.reshape(height, width), np.broadcast_to(u_col, (height, width))
-    ) and np.array_equal(v_pix.reshape(height, width), np.broadcast_to(v_row[:, None], (height, width))):
+    if np.array_equal(u_pix.reshape(height, width), np.broadcast_to(u_col, (height, width))) and np.array_equal(
+        v_pix.reshape(height, width), np.broadcast_to(v_row[:, None], (height, width))
+    ):
         row_ok = (v_row[:, None] >= rect[:, 2]) & (v_row[:, None] <= rect[:, 3])  # (H,K)
         col_ok = (u_col[:, None] >= rect[:, 0]) & (u_col[:, None] <= rect[:, 1])  # (W,K)
         mask = (row_ok[:, None, :] & col_ok[None, :, :]).reshape(npix, keep.size)
@@ -472,7 +520,7 @@ def _np_render(
             tmax[miss] = -np.inf
             _np_slab(o[:, 2], d[:, 2], cyls[k, 4], tmin, tmax)
         hit = (tmin <= tmax) & (tmax > 0.0)
-        zz = np.maximum(tmin, 0.0) * fwd[r]
+        zz = np.maximum(tmin, 0.0)
         z[sel] = np.where(hit & (zz <= max_range), zz, np.inf)
 
     starts = np.flatnonzero(np.r_[True, ray[1:] != ray[:-1]])
@@ -508,9 +556,7 @@ class RayCaster:
         backend: ``"numba"`` (compiled, needs numba), ``"numpy"``, or ``"auto"`` (numba when importable).
     """
 
-    def __init__(
-        self, boxes: np.ndarray, cylinders: np.ndarray | None = None, backend: Backend = "auto"
-    ) -> None:
+    def __init__(self, boxes: np.ndarray, cylinders: np.ndarray | None = None, backend: Backend = "auto") -> None:
         boxes = np.ascontiguousarray(np.asarray(boxes, dtype=np.float64).reshape(-1, 7))
         cyl = np.zeros((0, 5)) if cylinders is None else np.asarray(cylinders, dtype=np.float64)
         cyl = np.ascontiguousarray(cyl.reshape(-1, 5))
@@ -544,7 +590,8 @@ class RayCaster:
 
         Args:
             origin: ``(3,)`` camera position in the world frame [m].
-            rotation: ``(3, 3)`` camera-to-world rotation matrix (columns: camera x, y, z in the world).
+            rotation: ``(3, 3)`` camera-to-world rotation matrix (columns: camera x, y, z in the world),
+                orthonormal to 1e-6.
             directions: ``(H, W, 3)`` camera-frame beam directions with a positive forward (x) component,
                 e.g. :func:`beam_directions`; any length (with forward component 1, ``t`` is the z-depth).
             max_range: hits with a z-depth beyond this [m] count as no hit.
@@ -561,17 +608,42 @@ class RayCaster:
         if not max_range > 0.0:
             raise ValueError(f"max_range must be > 0, got {max_range}")
         height, width = d.shape[:2]
-        flat = np.ascontiguousarray(d.reshape(-1, 3))
-        if flat.shape[0] == 0:
+        if height * width == 0:
             return np.zeros((height, width))
-        if not np.all(flat[:, 0] > 0.0):
-            raise ValueError("every beam direction needs a positive forward (x) component")
         if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(rot))):
             raise ValueError("origin and rotation must be finite")
-        args = (origin, rot, flat, width, float(max_range), self.boxes, self._box_trig, self._box_corners)
+        if np.abs(rot.T @ rot - np.eye(3)).max() > _ORTHO_TOL:
+            raise ValueError("rotation must be orthonormal (a camera-to-world rotation matrix)")
         if self.backend == "numba":
-            out = np.empty(flat.shape[0])
-            _nb_render(*args, self.cylinders, self._cyl_corners, out)
-        else:
-            out = _np_render(*args, self.cylinders, self._cyl_corners)
+            out = np.empty((height, width))
+            status = _nb_render(
+                origin,
+                rot,
+                np.ascontiguousarray(d),
+                float(max_range),
+                self.boxes,
+                self._box_trig,
+                self._box_corners,
+                self.cylinders,
+                self._cyl_corners,
+                out,
+            )
+            if status != 0:
+                raise ValueError("every beam direction needs a positive forward (x) component")
+            return out
+        flat = d.reshape(-1, 3)
+        if not np.all(flat[:, 0] > 0.0):
+            raise ValueError("every beam direction needs a positive forward (x) component")
+        out = _np_render(
+            origin,
+            rot,
+            flat,
+            width,
+            float(max_range),
+            self.boxes,
+            self._box_trig,
+            self._box_corners,
+            self.cylinders,
+            self._cyl_corners,
+        )
         return out.reshape(height, width)

@@ -62,7 +62,9 @@ class Scene:
             self.obstacle_of_body[body] = oid
         self.world = world
 
-    def ray_depth(self, origin: np.ndarray, rotation: np.ndarray, directions: np.ndarray, max_range: float) -> np.ndarray:
+    def ray_depth(
+        self, origin: np.ndarray, rotation: np.ndarray, directions: np.ndarray, max_range: float
+    ) -> np.ndarray:
         """z-depth [m] of pybullet ``rayTestBatch`` casts along camera-frame ``directions`` (H, W, 3) whose
         forward component is 1; ``inf`` where nothing is hit within ``max_range``. Slow: for tests."""
         h, w, _ = directions.shape
@@ -71,8 +73,9 @@ class Scene:
         starts = np.repeat(origin[None], len(ends), axis=0)
         out = np.full(len(ends), np.inf)
         for lo in range(0, len(ends), 8192):
-            hits = pb.rayTestBatch(starts[lo : lo + 8192].tolist(), ends[lo : lo + 8192].tolist(),
-                                   physicsClientId=self.client)
+            hits = pb.rayTestBatch(
+                starts[lo : lo + 8192].tolist(), ends[lo : lo + 8192].tolist(), physicsClientId=self.client
+            )
             for i, hit in enumerate(hits):
                 if hit[0] >= 0:
                     out[lo + i] = hit[2] * max_range

@@ -15,6 +15,7 @@ import numpy as np
 import pybullet as pb
 
 from falter_gym.config import param
+from falter_gym.envs.primitives import Primitives
 
 
 @dataclass(frozen=True)
@@ -119,6 +120,28 @@ class TinyRendererBackend:
         n, f = self.near, self.far
         z = f * n / (f - (f - n) * buf)
         return np.where(buf >= 1.0 - 1e-7, np.inf, z)
+
+
+class RayCastBackend:
+    """Exact analytic ray casting of the Kinect beams against the world's boxes and cylinders
+    (:mod:`falter_gym.envs.raycast`); call :meth:`set_world` when the world changes."""
+
+    def __init__(self, cfg: SensorConfig) -> None:
+        from falter_gym.envs.raycast import beam_directions
+
+        self.cfg = cfg
+        self.directions = beam_directions(cfg.width, cfg.height, cfg.hfov_deg, cfg.vfov_deg)
+        self.caster = None
+
+    def set_world(self, primitives: Primitives) -> None:
+        from falter_gym.envs.raycast import RayCaster
+
+        self.caster = RayCaster.from_primitives(primitives)
+
+    def depth(self, origin: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        if self.caster is None:
+            raise RuntimeError("RayCastBackend.set_world() must be called before depth()")
+        return self.caster.depth(origin, rotation, self.directions, self.cfg.max_range)
 
 
 class DepthSensor:

@@ -39,8 +39,10 @@ class FloorMap:
     def world_to_grid(self, xy: np.ndarray | tuple[float, float]) -> tuple[int, int]:
         """The ``(row, col)`` cell containing world point ``xy`` [m] (may be off the grid)."""
         x, y = float(xy[0]), float(xy[1])
-        return (int(math.floor((y - self.origin[1]) / self.resolution)),
-                int(math.floor((x - self.origin[0]) / self.resolution)))
+        return (
+            int(math.floor((y - self.origin[1]) / self.resolution)),
+            int(math.floor((x - self.origin[0]) / self.resolution)),
+        )
 
     def grid_to_world(self, cell: tuple[int, int]) -> np.ndarray:
         """World ``(x, y)`` [m] of the centre of cell ``(row, col)``."""
@@ -147,6 +149,7 @@ class World:
         goal: goal position ``(x, y, z)`` [m].
         route: waypoints ``(K, 2)`` [m] of the long-term 2D A* on the inflated floor map.
         shortest_path_length: 2D A* length [m] on ``occupancy`` inflated by the copter radius.
+        rooms: room rectangles ``(x0, y0, x1, y1)`` [m] of procedural floors (empty otherwise).
     """
 
     size: tuple[float, float]
@@ -161,7 +164,17 @@ class World:
     shortest_path_length: float
     obstacles: list[Obstacle] = field(default_factory=list)
     name: str = "world"
+    rooms: list[tuple[float, float, float, float]] = field(default_factory=list)
+
+    def room_of(self, xy: np.ndarray) -> int | None:
+        """Index of the room rectangle ``(x0, y0, x1, y1)`` [m] containing ``xy``, or None."""
+        for i, (x0, y0, x1, y1) in enumerate(self.rooms):
+            if x0 <= xy[0] <= x1 and y0 <= xy[1] <= y1:
+                return i
+        return None
 
     def contains(self, xyz: np.ndarray) -> bool:
         """True if a point lies inside the floor's extent and between floor and ceiling."""
-        return bool(0.0 <= xyz[0] <= self.size[0] and 0.0 <= xyz[1] <= self.size[1] and 0.0 <= xyz[2] <= self.wall_height)
+        return bool(
+            0.0 <= xyz[0] <= self.size[0] and 0.0 <= xyz[1] <= self.size[1] and 0.0 <= xyz[2] <= self.wall_height
+        )

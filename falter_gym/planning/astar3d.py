@@ -157,14 +157,10 @@ def node_grid(
         raise ValueError(f"invalid node rectangle {rect_wh} / stride {stride_wh} for image {image_wh}")
     x0, cx = _axis_starts(img_w, w, sx)
     y0, cy = _axis_starts(img_h, h, sy)
-    return NodeGrid(
-        x0=x0, y0=y0, rect_wh=(int(w), int(h)), centre=(cx, cy), image_wh=(int(img_w), int(img_h))
-    )
+    return NodeGrid(x0=x0, y0=y0, rect_wh=(int(w), int(h)), centre=(cx, cy), image_wh=(int(img_w), int(img_h)))
 
 
-def node_min_depth(
-    depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, near_m: float = NEAR_M
-) -> np.ndarray:
+def node_min_depth(depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, near_m: float = NEAR_M) -> np.ndarray:
     """Nearest obstacle depth inside each node rectangle [m], ``(ny, nx)``.
 
     Saturated pixels (``>= far_m - eps``, nothing within range) count as ``inf``; NaN counts as
@@ -205,9 +201,7 @@ def _goal_index(grid: NodeGrid, target_px: tuple[float, float]) -> tuple[int, in
     return int(np.clip(ix, 0, len(grid.x0) - 1)), int(np.clip(iy, 0, len(grid.y0) - 1))
 
 
-def _snap_goal(
-    free_last: np.ndarray, grid: NodeGrid, target_px: tuple[float, float]
-) -> tuple[int, int] | None:
+def _snap_goal(free_last: np.ndarray, grid: NodeGrid, target_px: tuple[float, float]) -> tuple[int, int] | None:
     """Free last-layer node nearest to the target pixel [px], or ``None`` if none is free."""
     iy, ix = np.nonzero(free_last)
     if ix.size == 0:
@@ -220,6 +214,8 @@ def _snap_goal(
 def _neighbours(free: np.ndarray, points: np.ndarray) -> Callable[[Node3], Iterable[tuple[Node3, float]]]:
     """Neighbour function of the layered node graph: 8 in-layer + 9 next-layer moves, no corner cutting."""
     n_layers, ny, nx = free.shape
+    pts = points.tolist()  # nested lists: math.dist on them is much faster than numpy per edge
+    is_free = free.tolist()
 
     def neighbours(node: Node3) -> Iterable[tuple[Node3, float]]:
         ix, iy, k = node
@@ -232,12 +228,11 @@ def _neighbours(free: np.ndarray, points: np.ndarray) -> Callable[[Node3], Itera
                     if kk == k and dx == 0 and dy == 0:
                         continue
                     jx, jy = ix + dx, iy + dy
-                    if not (0 <= jx < nx and 0 <= jy < ny) or not free[kk, jy, jx]:
+                    if not (0 <= jx < nx and 0 <= jy < ny) or not is_free[kk][jy][jx]:
                         continue
-                    if dx and dy and not (free[kk, iy, jx] and free[kk, jy, ix]):
+                    if dx and dy and not (is_free[kk][iy][jx] and is_free[kk][jy][ix]):
                         continue
-                    step = float(np.linalg.norm(points[kk, jy, jx] - points[k, iy, ix]))
-                    out.append(((jx, jy, kk), step))
+                    out.append(((jx, jy, kk), math.dist(pts[kk][jy][jx], pts[k][iy][ix])))
         return out
 
     return neighbours
@@ -294,10 +289,11 @@ def plan_path_3d(
     if not free[start[2], start[1], start[0]]:
         return None
     goal: Node3 = (gx, gy, last)
-    goal_point = points[last, gy, gx]
+    goal_point = points[last, gy, gx].tolist()
+    pts = points.tolist()
 
     def heuristic(node: Node3) -> float:
-        return float(np.linalg.norm(goal_point - points[node[2], node[1], node[0]]))
+        return math.dist(goal_point, pts[node[2]][node[1]][node[0]])
 
     nodes = astar_graph(start, goal, _neighbours(free, points), heuristic)
     if nodes is None:

@@ -102,15 +102,8 @@ def path_length(path: list[Cell] | np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
-def segment_cells(a: Cell, b: Cell) -> np.ndarray:
-    """All cells whose closed unit square the segment between cell centres ``a`` and ``b`` touches.
-
-    Exact (no sampling): the cells crossed between consecutive grid-line crossings, plus all four cells
-    around every grid vertex the segment passes through exactly. Vertex tests use integer arithmetic.
-
-    Returns:
-        ``(K, 2)`` int array of ``(row, col)`` cells [cells], ``a`` and ``b`` included, no duplicates.
-    """
+def _touched_cells(a: Cell, b: Cell) -> tuple[np.ndarray, np.ndarray]:
+    """Rows and columns of the cells :func:`segment_cells` returns, possibly with duplicates."""
     (r0, c0), (r1, c1) = (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))
     dr, dc = r1 - r0, c1 - c0
     # The grid line between rows k and k+1 lies at r = k + 1/2; the segment crosses it at
@@ -132,7 +125,21 @@ def segment_cells(a: Cell, b: Cell) -> np.ndarray:
         vr, vc = row_lines[whole][odd], (twice_col[odd] - 1) // 2
         for er, ec in ((0, 0), (1, 0), (0, 1), (1, 1)):
             cells.append(np.stack([vr + er, vc + ec], axis=1))
-    return np.unique(np.concatenate(cells), axis=0)
+    touched = np.concatenate(cells)
+    return touched[:, 0], touched[:, 1]
+
+
+def segment_cells(a: Cell, b: Cell) -> np.ndarray:
+    """All cells whose closed unit square the segment between cell centres ``a`` and ``b`` touches.
+
+    Exact (no sampling): the cells crossed between consecutive grid-line crossings, plus all four cells
+    around every grid vertex the segment passes through exactly. Vertex tests use integer arithmetic.
+
+    Returns:
+        ``(K, 2)`` int array of ``(row, col)`` cells [cells], ``a`` and ``b`` included, no duplicates.
+    """
+    rows, cols = _touched_cells(a, b)
+    return np.unique(np.stack([rows, cols], axis=1), axis=0)
 
 
 def line_of_sight(occupancy: np.ndarray, a: Cell, b: Cell) -> bool:
@@ -147,8 +154,8 @@ def line_of_sight(occupancy: np.ndarray, a: Cell, b: Cell) -> bool:
     for r, c in (a, b):
         if not (0 <= int(r) < rows and 0 <= int(c) < cols):
             return False
-    cells = segment_cells(a, b)
-    return not bool(occ[cells[:, 0], cells[:, 1]].any())
+    rr, cc = _touched_cells(a, b)
+    return not bool(occ[rr, cc].any())
 
 
 def simplify_path(occupancy: np.ndarray, path: list[Cell]) -> list[Cell]:

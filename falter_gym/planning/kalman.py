@@ -91,16 +91,12 @@ def filter_step(
     found this frame) only predicts. Returns ``None`` while neither has been seen.
     """
     if state is None:
-        return (
-            None if measurement is None else init_state(measurement, 0.0 if sensor_var == 0 else sensor_var)
-        )
+        return None if measurement is None else init_state(measurement, 0.0 if sensor_var == 0 else sensor_var)
     prior = predict(state, process_var)
     return prior if measurement is None else update(prior, measurement, sensor_var)
 
 
-def filter_track(
-    measurements: np.ndarray, sensor_var: float, process_var: float = DEFAULT_PROCESS_VAR
-) -> np.ndarray:
+def filter_track(measurements: np.ndarray, sensor_var: float, process_var: float = DEFAULT_PROCESS_VAR) -> np.ndarray:
     """Filter a whole sequence of ``(N, 2)`` measurements [px]; returns the ``(N, 2)`` posterior means [px].
 
     Rows with NaN count as missing measurements (predict only).

@@ -127,11 +127,9 @@ def _prepare(
         sx, sy = float(start_xy[0]), float(start_xy[1])
         if not (math.isfinite(sx) and math.isfinite(sy)):
             raise ValueError(f"start must be finite, got {start_xy}")
-        start = (min(max(round(sx), 0), img_w - 1), min(max(round(sy), 0), img_h - 1))
+        start = (min(max(math.floor(sx + 0.5), 0), img_w - 1), min(max(math.floor(sy + 0.5), 0), img_h - 1))
     box = (w // 2, img_w - w + w // 2, h // 2, img_h - h + h // 2)
-    reach = max(
-        abs(start[0] - box[0]), abs(box[1] - start[0]), abs(start[1] - box[2]), abs(box[3] - start[1])
-    )
+    reach = max(abs(start[0] - box[0]), abs(box[1] - start[0]), abs(start[1] - box[2]), abs(box[3] - start[1]))
     radius = -(-reach // step)
     return start, box, (2 * radius + 1) ** 2
 
@@ -157,7 +155,7 @@ def find_safe_area(
         binary: ``(H, W)`` binary depth image, nonzero = obstacle, 0 = free.
         rect_wh: copter rectangle ``(w, h)`` [px].
         start_xy: ``(x, y)`` spiral start = centre of the first candidate [px]; ``None`` = image centre.
-            Rounded to a pixel and clipped into the image.
+            Rounded half up to a pixel and clipped into the image.
         step: spiral step size [px].
 
     Returns:

@@ -1,0 +1,159 @@
+"""Tests of falter_gym.planning.safe_area (spiral scan of fig. 6.2, ch. 6.1)."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from falter_gym.planning import (
+    SafeArea,
+    centre_start,
+    find_safe_area,
+    iter_spiral,
+    naive_find_safe_area,
+    scaled_rect_wh,
+    spiral_offsets,
+)
+
+
+def _brute_force_free_centres(binary: np.ndarray, rect_wh: tuple[int, int]) -> np.ndarray:
+    """All ``(x, y)`` centres of all-zero rectangles fully inside the image."""
+    w, h = rect_wh
+    rows, cols = binary.shape
+    out = [
+        (x0 + w // 2, y0 + h // 2)
+        for y0 in range(rows - h + 1)
+        for x0 in range(cols - w + 1)
+        if not binary[y0 : y0 + h, x0 : x0 + w].any()
+    ]
+    return np.array(out, dtype=int).reshape(-1, 2)
+
+
+def _random_binary(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
+    """Random blocky obstacle image, 255 = obstacle."""
+    img = np.zeros(shape, dtype=np.uint8)
+    for _ in range(rng.integers(0, 8)):
+        y, x = rng.integers(0, shape[0]), rng.integers(0, shape[1])
+        img[y : y + rng.integers(1, 12), x : x + rng.integers(1, 16)] = 255
+    return img
+
+
+def test_spiral_starts_right_down_left_up() -> None:
+    expected = [(0, 0), (1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1), (2, -1)]
+    np.testing.assert_array_equal(spiral_offsets(10), expected)
+    assert spiral_offsets(0).shape == (0, 2)
+
+
+@pytest.mark.parametrize("radius", [0, 1, 2, 5, 9])
+def test_spiral_fills_squares_ring_by_ring(radius: int) -> None:
+    pts = spiral_offsets((2 * radius + 1) ** 2)
+    assert len({tuple(p) for p in pts}) == len(pts)
+    assert np.abs(pts).max() == radius
+
+
+def test_iter_spiral_matches_spiral_offsets() -> None:
+    walked = np.array(list(itertools.islice(iter_spiral((5, -3), step=3), 200)))
+    np.testing.assert_array_equal(walked, np.array([5, -3]) + 3 * spiral_offsets(200))
+
+
+def test_scaled_rect() -> None:
+    assert scaled_rect_wh((640, 480)) == (150, 50)
+    assert scaled_rect_wh((64, 48)) == (15, 5)
+    assert scaled_rect_wh((80, 60)) == (19, 6)
+
+
+def test_all_free_gives_the_centre() -> None:
+    binary = np.zeros((48, 64), dtype=np.uint8)
+    area = find_safe_area(binary, (16, 6))
+    assert area == SafeArea(centre=(32, 24), rect=(24, 21, 16, 6), end=(32, 24), n_tested=1)
+    assert area.centre == centre_start((64, 48), (16, 6))
+    assert naive_find_safe_area(binary, (16, 6)) == area
+
+
+def test_obstacle_on_the_left_gives_a_rectangle_on_the_right() -> None:
+    binary = np.zeros((48, 64), dtype=np.uint8)
+    binary[:, :40] = 255
+    area = find_safe_area(binary, (15, 5))
+    assert area is not None
+    x0, y0, w, h = area.rect
+    assert x0 >= 40 and x0 + w <= 64 and y0 >= 0 and y0 + h <= 48
+    assert not binary[y0 : y0 + h, x0 : x0 + w].any()
+    assert area.end == area.centre
+    assert naive_find_safe_area(binary, (15, 5)) == area
+
+
+def test_fully_blocked_gives_none() -> None:
+    binary = np.full((48, 64), 255, dtype=np.uint8)
+    assert find_safe_area(binary, (15, 5)) is None
+    assert naive_find_safe_area(binary, (15, 5)) is None
+    # A checkerboard of single obstacle pixels every 4 px leaves no 15x5 hole.
+    sparse = np.zeros((48, 64), dtype=np.uint8)
+    sparse[::4, ::4] = 255
+    assert find_safe_area(sparse, (15, 5), start_xy=(0, 0), step=2) is None
+
+
+def test_full_resolution_blocked_terminates_fast() -> None:
+    binary = np.full((480, 640), 255, dtype=np.uint8)
+    binary[0, 0] = 0
+    assert find_safe_area(binary, (150, 50), start_xy=(0, 0)) is None
+
+
+def test_rectangle_larger_than_image_gives_none() -> None:
+    assert find_safe_area(np.zeros((4, 4), dtype=np.uint8), (5, 2)) is None
+    assert naive_find_safe_area(np.zeros((4, 4), dtype=np.uint8), (2, 5)) is None
+
+
+def test_previous_end_point_finds_the_nearest_free_area() -> None:
+    # Two free pockets, left and right; everything else blocked.
+    binary = np.full((48, 64), 255, dtype=np.uint8)
+    binary[20:30, 2:20] = 0
+    binary[10:18, 44:62] = 0
+    left = find_safe_area(binary, (15, 5), start_xy=(12, 26))
+    right = find_safe_area(binary, (15, 5), start_xy=(50, 12))
+    assert left is not None and right is not None
+    assert left.rect[0] >= 2 and left.rect[0] + 15 <= 20
+    assert right.rect[0] >= 44 and right.rect[0] + 15 <= 62
+    # Carrying the end point over to an unchanged frame finds the same area again, at once.
+    again = find_safe_area(binary, (15, 5), start_xy=left.end)
+    assert again is not None and again.centre == left.centre and again.n_tested == 1
+
+
+def test_result_is_chebyshev_nearest_free_centre() -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(30):
+        binary = _random_binary(rng, (30, 40))
+        start = (int(rng.integers(0, 40)), int(rng.integers(0, 30)))
+        area = find_safe_area(binary, (7, 3), start_xy=start)
+        free = _brute_force_free_centres(binary, (7, 3))
+        if len(free) == 0:
+            assert area is None
+            continue
+        assert area is not None
+        nearest = np.abs(free - np.array(start)).max(axis=1).min()
+        assert max(abs(area.centre[0] - start[0]), abs(area.centre[1] - start[1])) == nearest
+
+
+@pytest.mark.parametrize("step", [1, 2, 3])
+def test_integral_and_naive_scans_agree_on_random_images(step: int) -> None:
+    rng = np.random.default_rng(step)
+    for _ in range(40):
+        shape = (int(rng.integers(8, 40)), int(rng.integers(8, 50)))
+        binary = _random_binary(rng, shape)
+        rect = (int(rng.integers(1, 12)), int(rng.integers(1, 8)))
+        start = (float(rng.uniform(-20, shape[1] + 20)), float(rng.uniform(-20, shape[0] + 20)))
+        fast = find_safe_area(binary, rect, start_xy=start, step=step)
+        slow = naive_find_safe_area(binary, rect, start_xy=start, step=step)
+        assert fast == slow
+        if fast is not None:
+            x0, y0, w, h = fast.rect
+            assert x0 >= 0 and y0 >= 0 and x0 + w <= shape[1] and y0 + h <= shape[0]
+            assert not binary[y0 : y0 + h, x0 : x0 + w].any()
+
+
+def test_invalid_arguments() -> None:
+    with pytest.raises(ValueError):
+        find_safe_area(np.zeros((3, 4, 1), dtype=np.uint8), (1, 1))
+    with pytest.raises(ValueError):
+        find_safe_area(np.zeros((8, 8), dtype=np.uint8), (2, 2), step=0)
+    with pytest.raises(ValueError):
+        find_safe_area(np.zeros((8, 8), dtype=np.uint8), (2, 2), start_xy=(np.nan, 1.0))
