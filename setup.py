@@ -32,7 +32,7 @@ setup(
         "numba>=0.60",
     ],
     extras_require={
-        "dev": ["pytest>=8", "ruff>=0.6"],
+        "dev": ["pytest>=8", "ruff>=0.6", "scipy>=1.10"],  # scipy: Dijkstra reference in the A* tests
     },
     entry_points={"console_scripts": ["falter=falter_gym.cli:main"]},
     classifiers=[
