@@ -54,6 +54,45 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+SPLIT_SEEDS = {"train": 0, "test": 1_000_000}
+
+
+def cmd_expert(args: argparse.Namespace) -> int:
+    from falter_gym.baselines import FalterExpert
+
+    env = gym.make(args.env, config=args.config)
+    expert = FalterExpert.from_env(env, args.preset)
+    first = SPLIT_SEEDS[args.split] + args.offset
+    print(
+        f"FALTER expert ({args.preset}) on {args.env} ({args.config}), {args.episodes} {args.split} episodes "
+        f"from seed {first}"
+    )
+    print(f"{'seed':>8} {'success':>7} {'collision':>9} {'timeout':>7} {'path [m]':>8} {'shortest [m]':>12} {'SPL':>5}")
+    rows = []
+    for k in range(args.episodes):
+        obs, info = env.reset(seed=first + k)
+        state, start, done, truncated = None, np.array([True]), False, False
+        while not done:
+            action, state = expert.predict(obs, state, start)
+            start = np.array([False])
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        s, p, ell = float(info["is_success"]), info["path_length"], info["shortest_path_length"]
+        spl = s * ell / max(p, ell)
+        rows.append((s, float(info["collision"]), float(truncated), p, ell, spl, info["progress"]))
+        print(
+            f"{first + k:>8} {bool(s)!s:>7} {info['collision']!s:>9} {truncated!s:>7} {p:>8.2f} {ell:>12.2f} {spl:>5.2f}"
+        )
+    a = np.array(rows)
+    print(
+        f"mean over {len(a)}: success {a[:, 0].mean():.3f}, collision {a[:, 1].mean():.3f}, "
+        f"timeout {a[:, 2].mean():.3f}, path/shortest {np.mean(a[:, 3] / a[:, 4]):.2f}, SPL {a[:, 5].mean():.3f}, "
+        f"route progress {a[:, 6].mean():.2f} m"
+    )
+    env.close()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="falter", description="falter_gym: depth-camera quadrocopter navigation")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -63,6 +102,14 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--episodes", type=int, default=3)
     demo.add_argument("--seed", type=int, default=1_000_000, help="first seed (held-out split starts at 10^6)")
     demo.set_defaults(func=cmd_demo)
+    ex = sub.add_parser("expert", help="run the FALTER expert on held-out episodes; per-episode and mean metrics")
+    ex.add_argument("--env", default="falter_gym/Rooms-v0", choices=sorted(falter_gym.ENV_IDS))
+    ex.add_argument("--config", default="default", help="env preset or YAML path")
+    ex.add_argument("--preset", default="default", help="expert preset (configs/expert: default, thesis) or YAML")
+    ex.add_argument("--episodes", type=int, default=10)
+    ex.add_argument("--split", default="test", choices=sorted(SPLIT_SEEDS), help="train: seeds from 0, test: 10^6")
+    ex.add_argument("--offset", type=int, default=0, help="skip this many seeds of the split")
+    ex.set_defaults(func=cmd_expert)
     return parser
 
 

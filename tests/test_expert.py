@@ -1,0 +1,83 @@
+"""The FALTER expert as an SB3-compatible policy (closed-loop quality is measured by `falter expert`)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+from falter_gym.baselines import FalterExpert, load_expert_config
+from falter_gym.baselines.expert import ExpertMemory
+from falter_gym.config import ConfigError
+
+
+def _actions(seed: int, n: int = 40) -> np.ndarray:
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    obs, _ = env.reset(seed=seed)
+    state, out = None, []
+    for _ in range(n):
+        action, state = expert.predict(obs, state)
+        out.append(action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
+    return np.array(out)
+
+
+def test_expert_is_deterministic():
+    a, b = _actions(1_000_003), _actions(1_000_003)
+    assert a.shape == b.shape and np.array_equal(a, b)
+    assert np.abs(a).max() <= 1.0 and np.abs(a[:, 0]).max() > 0.1  # it flies
+
+
+def test_predict_single_and_batch_agree():
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    obs, _ = env.reset(seed=5)
+    single, _ = expert.predict(obs)
+    batch = {k: np.stack([v, v]) for k, v in obs.items()}
+    actions, state = expert.predict(batch, None, np.array([True, True]))
+    assert actions.shape == (2, 4) and len(state) == 2 and isinstance(state[0], ExpertMemory)
+    assert np.array_equal(actions[0], single) and np.array_equal(actions[1], single)
+    env.close()
+
+
+def test_evaluate_policy_runs_unchanged_on_a_vec_env():
+    venv = make_vec_env("falter_gym:falter_gym/Rooms-v0", n_envs=2, seed=1_000_000, env_kwargs={"config": "easy"})
+    expert = FalterExpert.from_env(venv)
+    rewards, lengths = evaluate_policy(expert, venv, n_eval_episodes=2, return_episode_rewards=True)
+    assert len(rewards) == 2 and all(n > 0 for n in lengths)
+    venv.close()
+
+
+def test_brakes_when_the_view_is_blocked():
+    env = gym.make("falter_gym/Rooms-v0").unwrapped
+    expert = FalterExpert.from_env(env)
+    depth = np.zeros((1, 48, 64), np.uint8)  # everything at 0.9 m
+    state = np.zeros(11, np.float32)
+    state[0], state[3], state[10] = 1.0, 5.0, 1.5
+    result = expert.plan(depth, state, ExpertMemory())
+    assert result.mode == "brake" and result.action[0] <= 0.0 and abs(result.action[3]) > 0.1
+    env.close()
+
+
+def test_flies_toward_a_free_route():
+    env = gym.make("falter_gym/Rooms-v0").unwrapped
+    expert = FalterExpert.from_env(env)
+    depth = np.full((1, 48, 64), 255, np.uint8)  # nothing within 3 m
+    state = np.zeros(11, np.float32)
+    state[0], state[3], state[10] = 1.0, 8.0, 1.5
+    result = expert.plan(depth, state, ExpertMemory())
+    assert result.mode == "route" and result.action[0] > 0.9 and abs(result.action[3]) < 0.05
+    env.close()
+
+
+def test_thesis_preset_and_bad_keys():
+    cfg = load_expert_config("thesis")
+    assert cfg.planning_image_wh == (640, 480) and cfg.far_levels == (3.0,) and cfg.rect_margin == 1.0
+    with pytest.raises(ConfigError, match="expert.far_level"):
+        load_expert_config("default", far_level=[3.0])
