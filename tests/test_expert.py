@@ -12,6 +12,15 @@ from falter_gym.baselines import FalterExpert, load_expert_config
 from falter_gym.baselines.expert import ExpertMemory
 from falter_gym.config import ConfigError
 
+#: A 14 m x 3 m corridor (cells of 0.5 m) with one pillar on the straight line from start to goal.
+PILLAR_CORRIDOR = "\n".join(
+    ["#" * 30]
+    + ["#" + "." * 28 + "#"] * 3
+    + ["#.S" + "." * 10 + "P" + "." * 13 + "G.#"]
+    + ["#" + "." * 28 + "#"] * 3
+    + ["#" * 30]
+)
+
 
 def _actions(seed: int, n: int = 40) -> np.ndarray:
     env = gym.make("falter_gym/Rooms-v0")
@@ -58,7 +67,8 @@ def test_brakes_when_the_view_is_blocked():
     env = gym.make("falter_gym/Rooms-v0").unwrapped
     expert = FalterExpert.from_env(env)
     depth = np.zeros((1, 48, 64), np.uint8)  # everything at 0.9 m
-    state = np.zeros(11, np.float32)
+    state = np.zeros(15, np.float32)
+    state[12] = 1.0
     state[0], state[3], state[10] = 1.0, 5.0, 1.5
     result = expert.plan(depth, state, ExpertMemory())
     assert result.mode == "brake" and result.action[0] <= 0.0 and abs(result.action[3]) > 0.1
@@ -69,10 +79,24 @@ def test_flies_toward_a_free_route():
     env = gym.make("falter_gym/Rooms-v0").unwrapped
     expert = FalterExpert.from_env(env)
     depth = np.full((1, 48, 64), 255, np.uint8)  # nothing within 3 m
-    state = np.zeros(11, np.float32)
+    state = np.zeros(15, np.float32)
+    state[12] = 1.0
     state[0], state[3], state[10] = 1.0, 8.0, 1.5
     result = expert.plan(depth, state, ExpertMemory())
-    assert result.mode == "route" and result.action[0] > 0.9 and abs(result.action[3]) < 0.05
+    assert result.mode in ("route", "map") and result.action[0] > 0.9 and abs(result.action[3]) < 0.05
+    env.close()
+
+
+def test_closed_loop_passes_a_pillar_in_a_corridor():
+    env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=PILLAR_CORRIDOR, map_cell_size=0.5)
+    expert = FalterExpert.from_env(env)
+    obs, info = env.reset(seed=0)
+    state, done = None, False
+    while not done:
+        action, state = expert.predict(obs, state)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    assert info["is_success"] and not info["collision"]
     env.close()
 
 

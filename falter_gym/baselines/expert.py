@@ -21,8 +21,13 @@ import numpy as np
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs.sensor import depth_to_metres
 from falter_gym.perception import remove_small_blobs
+from falter_gym.planning.obstacle_map import ObstacleMap, odometry_step, rotate_z
 from falter_gym.planning import (
     KalmanState,
+    astar,
+    inflate,
+    line_of_sight,
+    simplify_path,
     binary_depth,
     camera_to_pixel,
     cubic_interpolate,
@@ -33,13 +38,35 @@ from falter_gym.planning import (
 )
 
 # Indices of the env's state vector (falter_gym.envs.falter_env.STATE_FIELDS).
-_WP, _GOAL, _VEL, _HEIGHT = slice(0, 3), slice(3, 6), slice(6, 9), 10
+_WP, _GOAL, _VEL, _HEIGHT, _YAW_SIN, _YAW_COS, _ROLL, _PITCH = slice(0, 3), slice(3, 6), slice(6, 9), 10, 11, 12, 13, 14
 
 
 @dataclass(frozen=True)
 class ExpertConfig:
     """Parameters of the FALTER expert (``configs/expert/*.yaml``)."""
 
+    planner: str = param(
+        "mapping",
+        "situational: the thesis's per-frame pipeline only; mapping: plus a 2.5D obstacle memory and A*",
+        choices=("mapping", "situational"),
+    )
+    use_compass: bool = param(True, "heading from the state's compass entries (else dead-reckoned yaw rate)")
+    map_resolution: float = param(0.1, "obstacle memory cell [m]", low=0.02, high=0.5)
+    map_extent: float = param(64.0, "obstacle memory side length, centred on the start [m]", low=4.0)
+    band_centres: tuple[float, ...] = param((1.5, 0.7, 2.3), "flight heights planned for, nominal first [m]", low=0.2)
+    band_half: float = param(0.33, "obstacle points within this height of a band block it [m]", low=0.05)
+    map_min_hits: int = param(2, "points per cell before it counts as occupied", low=1)
+    map_window: float = param(3.5, "half side of the local planning window [m]", low=1.0)
+    map_margin: float = param(0.15, "clearance beyond the guard radius in the map planner [m]", low=0.0)
+    plan_ahead: float = param(3.0, "plan toward a point this far along the waypoint's direction [m]", low=0.5)
+    known_space_only: bool = param(True, "plan only through floor cells the camera has looked through")
+    prefer_reachable_band: bool = param(
+        False,
+        "change height when the target is blocked at cruise height "
+        "(experimental: passes hanging beams, but detours worse)",
+    )
+    height_tolerance: float = param(0.15, "height error beyond which horizontal motion waits [m]", low=0.02)
+    band_switch_cost: float = param(1.5, "extra path cost of changing flight height [m]", low=0.0)
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
     base_image_wh: tuple[int, int] = param((640, 480), "image size base_rect_wh refers to [px]", low=1)
     rect_margin: float = param(1.3, "rectangle scale factor beyond the copter's size (1 = thesis)", low=0.5, high=3.0)
@@ -103,6 +130,14 @@ class ExpertMemory:
     hold_frames: int = 0
     turn: float = 0.0
     route_clear_frames: int = 0
+    yaw: float = 0.0
+    yaw_rate: float = 0.0
+    goal_odom: np.ndarray | None = None
+    obstacles: ObstacleMap | None = None
+    band: int = 0
+    path: np.ndarray | None = None
+    margin: float = 0.0
+    side: int = 0
 
 
 @dataclass(frozen=True)
@@ -119,6 +154,9 @@ class Camera:
     max_yaw_rate: float = 1.0
     copter_width: float = 0.76
     copter_height: float = 0.25
+    camera_offset: tuple[float, float, float] = (0.25, 0.0, -0.08)
+    ceiling: float = 3.0
+    dt: float = 1.0 / 15.0
 
 
 @dataclass
@@ -254,6 +292,8 @@ class FalterExpert:
                         mode="goal",
                     )
 
+        if c.planner == "mapping":
+            return self._plan_mapping(depth_u8, state, memory)
         turn_limit = math.radians(c.turn_in_place_deg)
         raw = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
         points = self.rays * raw[..., None]
@@ -348,7 +388,264 @@ class FalterExpert:
             extra={"clearance": clearance},
         )
 
-    def tube_clearance(self, points: np.ndarray, direction: np.ndarray, length: float) -> float:
+    # ------------------------------------------------------------------ mapping planner
+    def _localise(self, state: np.ndarray, memory: ExpertMemory) -> np.ndarray:
+        """Dead-reckon yaw (eq. 8.1 on the yaw rate) and place the copter in the odometry frame from the
+        goal vector: the goal is fixed there, so ``p = goal - R(yaw) g``. Returns ``p`` (2,) [m]."""
+        goal_y = np.asarray(state[_GOAL], float)
+        rate = float(state[9])
+        heading = math.atan2(float(state[_YAW_SIN]), float(state[_YAW_COS]))
+        if memory.goal_odom is None:
+            memory.yaw, memory.yaw_rate = heading, rate
+            memory.goal_odom = rotate_z(goal_y[:2], heading)
+            c = self.cfg
+            memory.obstacles = ObstacleMap.empty(c.map_extent, c.map_resolution, c.band_centres, c.band_half)
+        else:
+            memory.yaw = (
+                heading if self.cfg.use_compass else odometry_step(memory.yaw, memory.yaw_rate, rate, self.camera.dt)
+            )
+            memory.yaw_rate = rate
+        return memory.goal_odom - rotate_z(goal_y[:2], memory.yaw)
+
+    def _map_points(
+        self,
+        depth: np.ndarray,
+        binary: np.ndarray,
+        p: np.ndarray,
+        height: float,
+        memory: ExpertMemory,
+        roll: float,
+        pitch: float,
+    ) -> np.ndarray:
+        """Add this frame's obstacle pixels to the memory; returns them in the camera frame ``(N, 3)``."""
+        cam = self.camera
+        mask = binary > 0
+        pts = self.rays[mask] * depth[mask][:, None]
+        if len(pts) == 0:
+            return pts
+        off = np.asarray(cam.camera_offset, float)
+        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+        tilt = np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])  # Ry(pitch) Rx(roll)
+        body = (pts + off) @ tilt.T
+        xy = p + rotate_z(body[:, :2], memory.yaw)
+        z = height + body[:, 2]
+        keep = (z > 0.15) & (z < cam.ceiling - 0.15)
+        assert memory.obstacles is not None
+        memory.obstacles.add_points(np.column_stack([xy[keep], z[keep]]))
+        return pts
+
+    def _mark_seen(self, depth: np.ndarray, p: np.ndarray, memory: ExpertMemory) -> None:
+        """Mark the floor cells the camera looked over: along each image column, out to the farthest reading
+        in that column (at some height), and the copter's own disc. Occupancy per band stays separate."""
+        cam, c = self.camera, self.cfg
+        assert memory.obstacles is not None
+        h = cam.height
+        reach = depth.max(axis=0) - c.map_resolution  # observed out to the farthest reading of the column
+        steps = np.arange(0.0, cam.max_depth, c.map_resolution / 2.0)
+        ray_xy = self.rays[h // 2, :, :2]  # (W, 2) per column, forward component 1
+        t = np.minimum(steps[None, :], reach[:, None])  # (W, S) z-depth along each column
+        pts = ray_xy[:, None, :] * t[..., None] + np.asarray(cam.camera_offset[:2])
+        world = p + rotate_z(pts.reshape(-1, 2), memory.yaw)
+        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        rr = np.linspace(0.0, cam.copter_width / 2.0 + c.map_margin, 4)
+        disc = p + np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
+        memory.obstacles.mark_seen(np.vstack([world, disc]))
+
+    def _plan_mapping(self, depth_u8: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
+        c, cam = self.cfg, self.camera
+        depth = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
+        min_area = int(round(c.min_blob_area * depth.size))
+        binary = remove_small_blobs(binary_depth(depth, far_m=cam.max_depth, near_m=cam.min_depth), min_area)
+        wp, goal, height = np.asarray(state[_WP], float), np.asarray(state[_GOAL], float), float(state[_HEIGHT])
+        goal_dist = float(np.hypot(goal[0], goal[1]))
+        p = self._localise(state, memory)
+        pts = self._map_points(depth, binary, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
+        self._mark_seen(depth, p, memory)
+        omap = memory.obstacles
+        assert omap is not None
+        wp_odom = p + rotate_z(wp[:2], memory.yaw)
+        nominal = height + float(wp[2])
+        res = c.map_resolution
+        half = int(round(c.map_window / res))
+        best: tuple[float, int, np.ndarray, float] | None = None
+        # Fly at the nominal height whenever a path exists there; change height only when it is blocked.
+        order = (
+            [0]
+            + ([memory.band] if memory.band else [])
+            + [k for k in range(1, len(c.band_centres)) if k != memory.band]
+        )
+        # Look further ahead than the route waypoint along its direction (while the goal is further), so
+        # that obstacles are planned around early; fall back to the waypoint itself (route corners).
+        ahead = wp_odom - p
+        dist = float(np.linalg.norm(ahead))
+        targets = [wp_odom]
+        if 1e-6 < dist < c.plan_ahead and goal_dist > c.plan_ahead:
+            targets.insert(0, p + ahead / dist * c.plan_ahead)
+        # Prefer a band in which the target itself is reachable; else the nominal band's partial path
+        # (up to the free cell nearest the target).
+        for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
+            for k in order if (require or not self.cfg.prefer_reachable_band) else [0]:
+                path_xy = None
+                for target in targets:
+                    ladder = (c.map_margin, c.map_margin / 3.0, 0.0)
+                    if memory.path is not None and k == memory.band:  # keep the current detour's margin first
+                        ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
+                    for margin in ladder:
+                        prev = memory.path if (k == memory.band and margin == memory.margin) else None
+                        path_xy = self._band_path(
+                            omap,
+                            k,
+                            p,
+                            target,
+                            half,
+                            (cam.copter_width / 2.0 + margin) / res,
+                            prev,
+                            memory.side,
+                            require,
+                        )
+                        if path_xy is not None:
+                            memory.margin = margin
+                            break
+                    if path_xy is not None:
+                        break
+                if path_xy is not None:
+                    best = (0.0, k, path_xy, c.band_centres[k] if k else nominal)
+                    break
+            if best is not None:
+                break
+        if best is None:
+            memory.path = None
+            return PlanResult(
+                self._brake_and_turn(depth, math.atan2(wp[1], wp[0]), height, memory), binary, mode="brake"
+            )
+        _, memory.band, path_xy, target_h = best
+        memory.path = path_xy
+        memory.side = self._detour_side(path_xy, p)
+        memory.turn = 0.0
+        steer_odom = path_xy[1] if len(path_xy) > 1 else wp_odom
+        if np.linalg.norm(steer_odom - p) < 0.3 and len(path_xy) > 2:
+            steer_odom = path_xy[2]
+        d_xy = rotate_z(steer_odom - p, -memory.yaw)
+        direction = np.array([d_xy[0], d_xy[1], target_h - height])
+        bearing = math.atan2(direction[1], direction[0])
+        clear = (
+            self.tube_clearance(pts, direction, c.slow_clearance, memory.margin)
+            if abs(bearing) < math.radians(25)
+            else c.slow_clearance
+        )
+        if clear < c.stop_clearance:
+            return PlanResult(self._brake_and_turn(depth, bearing, height, memory), binary, mode="brake")
+        # Known-free space around the path: fly the path direction itself (sideways too), slower while the
+        # camera does not yet look along it, and turn the camera toward it.
+        speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
+        speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, float(np.linalg.norm(d_xy)) * 1.5))
+        if abs(target_h - height) > c.height_tolerance:
+            speed *= 0.15  # change height first, then pass over or under
+        horiz = d_xy / max(float(np.linalg.norm(d_xy)), 1e-6)
+        up = c.vertical_gain * (target_h - height) / cam.max_speed
+        yaw = c.yaw_gain * bearing / cam.max_yaw_rate
+        action = np.clip(np.array([speed * horiz[0], speed * horiz[1], up, yaw], dtype=np.float32), -1.0, 1.0)
+        return PlanResult(
+            action,
+            binary,
+            mode="map",
+            path=np.column_stack([path_xy, np.full(len(path_xy), target_h)]),
+            extra={"clearance": clear, "band": memory.band},
+        )
+
+    @staticmethod
+    def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
+        """+1 if the path's first leg leaves the straight line to its end to the left, -1 right, 0 straight."""
+        if len(path_xy) < 3:
+            return 0
+        line, leg = path_xy[-1] - p, path_xy[1] - p
+        cross = float(line[0] * leg[1] - line[1] * leg[0]) / max(float(np.linalg.norm(line)), 1e-6)
+        return 0 if abs(cross) < 0.15 else (1 if cross > 0 else -1)
+
+    def _band_path(
+        self,
+        omap: ObstacleMap,
+        band: int,
+        p: np.ndarray,
+        wp_odom: np.ndarray,
+        half: int,
+        radius: float,
+        previous: np.ndarray | None = None,
+        side: int = 0,
+        require_goal: bool = False,
+    ) -> np.ndarray | None:
+        """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
+
+        A still collision-free ``previous`` path is kept (from its next vertex on), so that the detour
+        does not flip sides between frames."""
+        c, cam = self.cfg, self.camera
+        occ, lo = omap.window(band, p, half, c.map_min_hits)
+        grid = inflate(occ, radius)
+        if c.known_space_only and omap.seen is not None:
+            unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
+            grid |= unseen
+        start = tuple(int(v) for v in omap.to_cell(p) - lo)
+        if grid[start]:
+            grid = inflate(occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out with less margin
+            if grid[start]:
+                return None
+        wanted = omap.to_cell(wp_odom) - lo
+        goal_cell = self._window_goal(grid, wanted, start)
+        if goal_cell is None:
+            return None
+        if require_goal and np.hypot(*(np.asarray(goal_cell) - np.clip(wanted, 0, grid.shape[0] - 1))) > 1.5:
+            return None  # the target itself is blocked in this band
+        if previous is not None and len(previous) >= 2:
+            rest = [tuple(int(v) for v in omap.to_cell(q) - lo) for q in previous[1:-1]]
+            rest = [r for r in rest if 0 <= r[0] < grid.shape[0] and 0 <= r[1] < grid.shape[1]]
+            if rest:
+                chain = [start, *rest, goal_cell]
+                if all(line_of_sight(grid, a, b) for a, b in zip(chain[:-1], chain[1:])) and (
+                    np.hypot(*np.subtract(rest[0], start)) > 2
+                ):
+                    return omap.to_xy(np.asarray(chain) + lo)
+        if line_of_sight(grid, start, goal_cell):
+            cells = [start, goal_cell]
+        else:
+            found = None
+            if side:
+                # Keep detouring on the committed side: close the other half-plane beyond the copter.
+                rr, cc = np.mgrid[0 : grid.shape[0], 0 : grid.shape[1]]
+                lr, lc = goal_cell[0] - start[0], goal_cell[1] - start[1]
+                cross = lc * (rr - start[0]) - lr * (cc - start[1])  # > 0: left of start -> goal (x=col, y=row)
+                along = lc * (cc - start[1]) + lr * (rr - start[0])
+                wrong = (np.sign(cross) == -side) & (along > 0) & (np.abs(cross) > 2 * np.hypot(lr, lc))
+                found = astar(grid | wrong, start, goal_cell)
+            if found is None:
+                found = astar(grid, start, goal_cell)
+            if found is None:
+                return None
+            cells = simplify_path(grid, found)
+        return omap.to_xy(np.asarray(cells) + lo)
+
+    @staticmethod
+    def _window_goal(grid: np.ndarray, goal: np.ndarray, start: tuple[int, int]) -> tuple[int, int] | None:
+        """The goal cell clipped into the window, or the free cell nearest to it."""
+        n = grid.shape[0]
+        g = np.asarray(goal, float)
+        s = np.asarray(start, float)
+        if not ((g >= 0).all() and (g < n).all()):
+            # Walk back along the segment until inside the window.
+            d = g - s
+            t = min(((n - 1 - s[i]) / d[i]) if d[i] > 0 else ((-s[i]) / d[i]) if d[i] < 0 else 1.0 for i in range(2))
+            g = s + max(0.0, min(1.0, t)) * d
+        gi = tuple(int(v) for v in np.clip(np.rint(g), 0, n - 1))
+        if not grid[gi]:
+            return gi
+        free = np.argwhere(~grid)
+        if len(free) == 0:
+            return None
+        j = int(np.argmin(((free - np.asarray(gi)) ** 2).sum(axis=1)))
+        return int(free[j, 0]), int(free[j, 1])
+
+    def tube_clearance(
+        self, points: np.ndarray, direction: np.ndarray, length: float, margin: float | None = None
+    ) -> float:
         """Distance [m] along ``direction`` to the first obstacle point inside the copter's swept tube
         (elliptic cross-section: half width and half height plus ``tube_margin``), ``length`` if none.
 
@@ -365,8 +662,9 @@ class FalterExpert:
         hn = float(np.linalg.norm(horiz))
         horiz = horiz / hn if hn > 1e-9 else np.array([0.0, 1.0, 0.0])
         vert = np.cross(u, horiz)
-        rw = self.camera.copter_width / 2.0 + self.cfg.tube_margin
-        rh = self.camera.copter_height / 2.0 + self.cfg.tube_margin
+        m = self.cfg.tube_margin if margin is None else margin
+        rw = self.camera.copter_width / 2.0 + m
+        rh = self.camera.copter_height / 2.0 + m
         inside = ((lateral @ horiz) / rw) ** 2 + ((lateral @ vert) / rh) ** 2 < 1.0
         hits = along[inside & (along > 0.0) & (along < length)]
         return float(hits.min()) if len(hits) else length

@@ -36,8 +36,12 @@ STATE_FIELDS: tuple[str, ...] = (
     "velocity_up",
     "yaw_rate",
     "height",
+    "yaw_sin",
+    "yaw_cos",
+    "roll",
+    "pitch",
 )
-_STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0], dtype=np.float32)
+_STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15, 3.15], dtype=np.float32)
 
 
 class FalterEnv(gym.Env):
@@ -72,7 +76,7 @@ class FalterEnv(gym.Env):
     `Dict`:
     - `depth`: `Box(0, 255, (1, H, W), uint8)`, the Kinect z-depth clamped to [0.9, 3.0] m, linear:
       `u8 = round(255 (d - 0.9) / 2.1)`; `falter_gym.depth_to_metres` converts back. Row 0 is the top.
-    - `state`: `Box(float32, (11,))`; vectors in the copter's yaw frame (x forward, y left, z up):
+    - `state`: `Box(float32, (15,))`; vectors in the copter's yaw frame (x forward, y left, z up):
 
     | Index | Observation                               | Unit  |
     |-------|-------------------------------------------|-------|
@@ -81,6 +85,8 @@ class FalterEnv(gym.Env):
     | 6-8   | velocity (fwd, left, up)                  | m/s   |
     | 9     | yaw rate                                  | rad/s |
     | 10    | height above the floor                    | m     |
+    | 11-12 | sin, cos of the world yaw (compass/IMU heading) | - |
+    | 13-14 | roll, pitch (IMU attitude, ZYX Euler angles)    | rad |
 
     ## Rewards
 
@@ -143,10 +149,13 @@ class FalterEnv(gym.Env):
         self.n_substeps = self.cfg.physics_hz // self.cfg.agent_hz
         self.dt = 1.0 / self.cfg.agent_hz
         self.client = pb.connect(pb.GUI if render_mode == "human" else pb.DIRECT)
-        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
-        pb.setTimeStep(1.0 / self.cfg.physics_hz, physicsClientId=self.client)
-        self.copter = Quadrotor(self.client, self.vehicle, 1.0 / self.cfg.physics_hz)
-        self.scene = Scene(self.client)
+        self._set_physics()
+        # Visual shapes only where something renders them (the ray-cast backend and physics need none).
+        visuals = render_mode is not None or self.cfg.depth_backend == "tiny"
+        self.copter = Quadrotor(self.client, self.vehicle, 1.0 / self.cfg.physics_hz, visuals=visuals)
+        self.scene = Scene(
+            self.client, visuals=visuals, probe_cylinder=(self.vehicle.guard_radius, self.vehicle.body_height)
+        )
         backend = RayCastBackend(s) if self.cfg.depth_backend == "raycast" else TinyRendererBackend(self.client, s)
         self.sensor = DepthSensor(s, backend)
         self._fixed_world: World | None = self._load_fixed_world()
@@ -177,7 +186,17 @@ class FalterEnv(gym.Env):
             return generate_corridor(cfg.world, cfg.corridor, rng, radius)
         return generate_rooms(cfg.world, cfg.rooms, rng, radius)
 
+    def _set_physics(self) -> None:
+        pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
+        pb.setTimeStep(1.0 / self.cfg.physics_hz, physicsClientId=self.client)
+
     def _build_world(self, world: World) -> None:
+        # pybullet never frees the shapes of removed bodies; resetSimulation frees everything, so a new
+        # world per episode costs no memory. The copter is re-created (its state is set by reset()).
+        pb.resetSimulation(physicsClientId=self.client)
+        self._set_physics()
+        self.scene.forget()
+        self.copter.create_body()
         self.scene.build(world)
         if isinstance(self.sensor.backend, RayCastBackend):
             self.sensor.backend.set_world(world.primitives)
@@ -200,11 +219,13 @@ class FalterEnv(gym.Env):
         v_cmd = (cy * vf - sy * vl, sy * vf + cy * vl, vu)
         yaw_rate = self.cfg.max_yaw_rate * float(a[3])
         collided = False
-        c, body = self.client, self.copter.body_id
+        c, body, copter, scene = self.client, self.copter.body_id, self.copter, self.scene
         for _ in range(self.n_substeps):
-            self.copter.apply_step(v_cmd, yaw_rate)
+            pos = copter.apply_step(v_cmd, yaw_rate)
+            # The contact Bullet would report after this step (detected at the pose before it).
+            touching = scene.touching(body, pos)
             pb.stepSimulation(physicsClientId=c)
-            if pb.getContactPoints(bodyA=body, physicsClientId=c):
+            if touching:
                 collided = True
                 break
         pos = self.copter.position()
@@ -289,7 +310,11 @@ class FalterEnv(gym.Env):
         goal = self.world.goal - pos
         vel = self.copter.velocity_world()
         w = self.copter.angular_velocity_body()
-        state = np.array(to_yaw_frame(wp) + to_yaw_frame(goal) + to_yaw_frame(vel) + [w[2], pos[2]], dtype=np.float32)
+        roll, pitch = self.copter.roll_pitch()
+        state = np.array(
+            to_yaw_frame(wp) + to_yaw_frame(goal) + to_yaw_frame(vel) + [w[2], pos[2], sy, cy, roll, pitch],
+            dtype=np.float32,
+        )
         return np.clip(state, -_STATE_LIMITS, _STATE_LIMITS)
 
     def _info(self) -> dict[str, Any]:

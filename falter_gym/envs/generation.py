@@ -15,7 +15,17 @@ import numpy as np
 
 from falter_gym.config import param
 from falter_gym.envs.primitives import Kind, Primitives
-from falter_gym.envs.world import FloorMap, Obstacle, World, rasterize
+from falter_gym.envs.world import (
+    FloorMap,
+    Obstacle,
+    World,
+    dilate,
+    disc_kernel,
+    fill_polygons,
+    footprint_polygons,
+    polygon_window,
+    rasterize,
+)
 
 WALL_COLOR = (0.86, 0.85, 0.80, 1.0)
 FLOOR_COLOR = (0.45, 0.45, 0.47, 1.0)
@@ -240,11 +250,13 @@ def finalize_world(
     res = cfg.resolution
     shape = (int(math.ceil(size[1] / res)), int(math.ceil(size[0] / res)))
     walls = np.array([k is Kind.WALL for k in prims.box_kinds], dtype=bool)
-    floor_map = FloorMap(
-        rasterize(prims, shape, res, box_mask=walls, cylinder_mask=np.zeros(prims.n_cylinders, bool)), res
-    )
+    wall_cells = rasterize(prims, shape, res, box_mask=walls, cylinder_mask=np.zeros(prims.n_cylinders, bool))
+    floor_map = FloorMap(wall_cells, res)
     box_block, cyl_block = blocks_2d(prims, cfg.wall_height, cfg.clutter.vertical_clearance)
-    occupancy = FloorMap(rasterize(prims, shape, res, box_mask=box_block | walls, cylinder_mask=cyl_block), res)
+    # A raster is the union of its footprints: add the blocking clutter to the walls' cells.
+    occupancy = FloorMap(
+        wall_cells | rasterize(prims, shape, res, box_mask=box_block & ~walls, cylinder_mask=cyl_block), res
+    )
     true_inflated = occupancy.inflated(copter_radius)
     shortest = true_inflated.path_length_m(start, goal)
     if shortest is None:
@@ -294,7 +306,14 @@ def _place_clutter(
     shape = (int(math.ceil(size[1] / res)), int(math.ceil(size[0] / res)))
     taken = rasterize(base, shape, res, box_mask=np.array([k is Kind.WALL for k in base.box_kinds], bool))
     grow = FloorMap(taken, res).inflated(0.25).occupancy
+    # Each candidate is rasterised, tested and inflated only in the window of cells it can touch
+    # (the same cells as on the full grid: rasterisation and dilation are local).
+    spacing = 0.3 / res  # [cells] clutter-to-clutter inflation
+    margin = disc_kernel(spacing).shape[0] // 2
     areas = np.array([(r[2] - r[0]) * (r[3] - r[1]) for r in regions])
+    # rng.choice(len(regions), p=areas / areas.sum()) draws one rng.random() against this CDF.
+    region_cdf = (areas / areas.sum()).cumsum()
+    region_cdf /= region_cdf[-1]
     clutter = Primitives()
     obstacles: list[Obstacle] = []
     counts = {
@@ -310,7 +329,6 @@ def _place_clutter(
             color = OBSTACLE_COLORS[int(rng.integers(len(OBSTACLE_COLORS)))]
             dims = _sample_dims(kind, cc, rng)
             for _attempt in range(20):
-                cand = Primitives()
                 if kind in (Kind.HANGING, Kind.LOW) and spans and rng.random() < cc.span_probability:
                     x0, y0, x1, y1 = spans[int(rng.integers(len(spans)))]
                     along_x = (x1 - x0) >= (y1 - y0)
@@ -324,18 +342,22 @@ def _place_clutter(
                     )
                     check = False
                 else:
-                    x0, y0, x1, y1 = regions[int(rng.choice(len(regions), p=areas / areas.sum()))]
+                    x0, y0, x1, y1 = regions[int(np.searchsorted(region_cdf, rng.random(), side="right"))]
                     xy = (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)))
                     d = dims
                     check = True
-                add_obstacle(cand, kind, xy, d, oid, cfg.wall_height)
                 if any(math.hypot(xy[0] - fx, xy[1] - fy) < fr for fx, fy, fr in keep_free):
                     continue
-                foot = rasterize(cand, shape, res)
-                if check and (foot & grow).any():
+                cand = Primitives()
+                add_obstacle(cand, kind, xy, d, oid, cfg.wall_height)
+                polys = footprint_polygons(cand, res)
+                r0, c0, r1, c1 = polygon_window(polys, shape, margin)
+                foot = fill_polygons(polys, shape, (r0, c0, r1, c1))
+                if check and (foot & grow[r0:r1, c0:c1]).any():
                     continue
                 clutter.extend(cand)
-                grow |= FloorMap(foot, res).inflated(0.3).occupancy
+                if foot.size:
+                    grow[r0:r1, c0:c1] |= dilate(foot, spacing)
                 obstacles.append(Obstacle(oid, kind, color))
                 break
     return clutter, obstacles

@@ -56,6 +56,8 @@ class CascadedController:
             ]
         )
         self.unmix = np.linalg.inv(mix)  # [T, tx, ty, tz] -> four thrusts
+        # The same numbers as Python floats: the mixer runs 240 times a second, numpy scalars are slow.
+        self._unmix_rows = tuple(tuple(float(v) for v in row) for row in self.unmix)
 
     def reset(self, integral: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None:
         self.integral = list(integral)
@@ -103,11 +105,10 @@ class CascadedController:
         tx = ix * (self.kp_att * (roll_d - roll) - self.kd_att * w_body[0])
         ty = iy * (self.kp_att * (pitch_d - pitch) - self.kd_att * w_body[1])
         tz = iz * self.kp_yaw * (yaw_rate_cmd - w_body[2])
-        u = self.unmix
         fmax = veh.max_thrust
         out = []
-        for i in range(4):
-            f = u[i, 0] * thrust + u[i, 1] * tx + u[i, 2] * ty + u[i, 3] * tz
+        for u0, u1, u2, u3 in self._unmix_rows:
+            f = u0 * thrust + u1 * tx + u2 * ty + u3 * tz
             out.append(min(fmax, max(0.0, f)))
         return out[0], out[1], out[2], out[3]
 
@@ -121,21 +122,31 @@ class Quadrotor:
         physics_dt: physics step [s].
     """
 
-    def __init__(self, client: int, vehicle: VehicleConfig, physics_dt: float) -> None:
+    def __init__(self, client: int, vehicle: VehicleConfig, physics_dt: float, visuals: bool = True) -> None:
         self.client = client
         self.vehicle = vehicle
         self.dt = physics_dt
+        self.visuals = visuals
         self.controller = CascadedController(vehicle)
         self.motor_alpha = 1.0 - math.exp(-physics_dt / max(vehicle.motor_time_constant, 1e-9))
         self.hover_thrust = vehicle.mass * GRAVITY / 4.0
         self.motor_thrust = [self.hover_thrust] * 4
+        # Rotor drag torque about body z per newton of thrust, per motor (spin sense * k_m).
+        self._yaw_per_newton = tuple(float(d) * vehicle.yaw_torque_coefficient for d in vehicle.rotor_directions)
+        self.body_id = self.create_body()
+
+    def create_body(self) -> int:
+        """(Re-)create the copter's pybullet body, e.g. after ``pb.resetSimulation``; returns its id."""
         self.body_id = self._create_body()
+        return self.body_id
 
     def _create_body(self) -> int:
         veh, c = self.vehicle, self.client
         col = pb.createCollisionShape(
             pb.GEOM_CYLINDER, radius=veh.guard_radius, height=veh.body_height, physicsClientId=c
         )
+        if not self.visuals:
+            return self._finish_body(col, -1)
         a = veh.arm_length / math.sqrt(2.0)
         r_prop = veh.propeller_diameter / 2.0
         shapes = [pb.GEOM_BOX] + [pb.GEOM_CYLINDER] * 4
@@ -148,6 +159,10 @@ class Quadrotor:
             visualFramePositions=[[0, 0, 0]] + [[x, y, 0.05] for x, y in ((a, a), (-a, a), (-a, -a), (a, -a))],
             physicsClientId=c,
         )
+        return self._finish_body(col, vis)
+
+    def _finish_body(self, col: int, vis: int) -> int:
+        veh, c = self.vehicle, self.client
         body = pb.createMultiBody(
             baseMass=veh.mass,
             baseCollisionShapeIndex=col,
@@ -198,6 +213,11 @@ class Quadrotor:
         r = pb.getMatrixFromQuaternion(self.pose()[1])
         return math.atan2(r[3], r[0])
 
+    def roll_pitch(self) -> tuple[float, float]:
+        """Roll and pitch [rad] (ZYX Euler angles: R = Rz(yaw) Ry(pitch) Rx(roll))."""
+        r = pb.getMatrixFromQuaternion(self.pose()[1])
+        return math.atan2(r[7], r[8]), math.asin(max(-1.0, min(1.0, -r[6])))
+
     def velocity_world(self) -> np.ndarray:
         return np.array(pb.getBaseVelocity(self.body_id, physicsClientId=self.client)[0])
 
@@ -206,8 +226,17 @@ class Quadrotor:
         return self.rotation().T @ w
 
     # ---------------------------------------------------------------- physics
-    def apply_step(self, v_cmd_world: tuple[float, float, float], yaw_rate_cmd: float) -> None:
-        """Compute and apply one physics step's rotor forces, drag torque and aerodynamic drag.
+    def apply_step(self, v_cmd_world: tuple[float, float, float], yaw_rate_cmd: float) -> tuple[float, float, float]:
+        """Compute and apply one physics step's rotor forces, drag torque and aerodynamic drag;
+        returns the body position [m] the forces were computed at.
+
+        Each rotor's thrust follows its command with first-order lag and acts along the body z axis at
+        its motor; its drag torque acts about body z. pybullet sums every external force applied to a
+        body into one force at the centre of mass plus the torque ``(p - com) x F``, so the four thrusts
+        and the linear drag are applied as that resultant: the total force at the centre of mass and
+        the total torque ``R (sum y_i f_i, -sum x_i f_i, k_m sum s_i f_i)`` (motor ``i`` at body
+        ``(x_i, y_i, 0)``, thrust ``f_i``, spin sense ``s_i``) -- physically the same forces in two
+        pybullet calls instead of six.
 
         Call once before every ``stepSimulation`` (pybullet clears external forces after a step).
         """
@@ -223,23 +252,21 @@ class Quadrotor:
         cmd = self.controller.thrusts(v_cmd_world, yaw_rate_cmd, r, lin, w_body, self.dt)
         alpha = self.motor_alpha
         thrust = self.motor_thrust
-        yaw_torque = 0.0
-        km = self.vehicle.yaw_torque_coefficient
+        total = roll_moment = pitch_moment = yaw_moment = 0.0
         for i, (mx, my) in enumerate(self.controller.motor_xy):
             f = thrust[i] + alpha * (cmd[i] - thrust[i])
             thrust[i] = f
-            at = (
-                pos[0] + r[0] * mx + r[1] * my,
-                pos[1] + r[3] * mx + r[4] * my,
-                pos[2] + r[6] * mx + r[7] * my,
-            )
-            pb.applyExternalForce(body, -1, (r[2] * f, r[5] * f, r[8] * f), at, pb.WORLD_FRAME, physicsClientId=c)
-            yaw_torque += self.vehicle.rotor_directions[i] * km * f
-        pb.applyExternalTorque(
-            body, -1, (r[2] * yaw_torque, r[5] * yaw_torque, r[8] * yaw_torque), pb.WORLD_FRAME, physicsClientId=c
-        )
+            total += f
+            roll_moment += my * f  # (x, y, 0) x (0, 0, f) = (y f, -x f, 0)
+            pitch_moment -= mx * f
+            yaw_moment += self._yaw_per_newton[i] * f
         cd = self.vehicle.drag_coefficient
-        if cd > 0.0:
-            pb.applyExternalForce(
-                body, -1, (-cd * lin[0], -cd * lin[1], -cd * lin[2]), pos, pb.WORLD_FRAME, physicsClientId=c
-            )
+        force = (r[2] * total - cd * lin[0], r[5] * total - cd * lin[1], r[8] * total - cd * lin[2])
+        torque = (
+            r[0] * roll_moment + r[1] * pitch_moment + r[2] * yaw_moment,
+            r[3] * roll_moment + r[4] * pitch_moment + r[5] * yaw_moment,
+            r[6] * roll_moment + r[7] * pitch_moment + r[8] * yaw_moment,
+        )
+        pb.applyExternalForce(body, -1, force, pos, pb.WORLD_FRAME, physicsClientId=c)
+        pb.applyExternalTorque(body, -1, torque, pb.WORLD_FRAME, physicsClientId=c)
+        return pos

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import cv2
 import numpy as np
 
-from falter_gym.envs.primitives import Kind, Primitives, box_corners_xy
-from falter_gym.planning import astar, inflate, path_length, simplify_path
+from falter_gym.envs.primitives import Kind, Primitives
+from falter_gym.envs.gridsearch import astar, simplify_path
+from falter_gym.planning import path_length
 
 
 @dataclass
@@ -65,8 +67,8 @@ class FloorMap:
         return self.in_bounds(cell) and not bool(self.occupancy[cell])
 
     def inflated(self, radius_m: float) -> FloorMap:
-        """A copy with obstacles grown by ``radius_m`` [m]."""
-        return FloorMap(inflate(self.occupancy, radius_m / self.resolution), self.resolution, self.origin)
+        """A copy with obstacles grown by ``radius_m`` [m] (as :func:`falter_gym.planning.inflate`)."""
+        return FloorMap(dilate(self.occupancy, radius_m / self.resolution), self.resolution, self.origin)
 
     def shortest_path(self, start_xy: np.ndarray, goal_xy: np.ndarray) -> np.ndarray | None:
         """2D A* between two world points; the simplified waypoints ``(K, 2)`` [m] or None.
@@ -86,6 +88,83 @@ class FloorMap:
         return None if cells is None else path_length(cells) * self.resolution
 
 
+@lru_cache(maxsize=64)
+def disc_kernel(radius_cells: float) -> np.ndarray:
+    """The structuring element of :func:`falter_gym.planning.inflate` (cells whose centre lies within
+    ``radius_cells`` of the centre cell), cached: world generation inflates with a handful of radii."""
+    r = math.floor(radius_cells)
+    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
+    kernel = ((yy**2 + xx**2) <= radius_cells**2).astype(np.uint8)
+    kernel.setflags(write=False)
+    return kernel
+
+
+def dilate(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
+    """Exactly :func:`falter_gym.planning.inflate` (occupied cells grown by a disc), with a cached kernel."""
+    occ = np.asarray(occupancy, dtype=bool)
+    if radius_cells <= 0:
+        return occ.copy()
+    grown = cv2.dilate(
+        np.ascontiguousarray(occ).view(np.uint8),
+        disc_kernel(radius_cells),
+        borderType=cv2.BORDER_CONSTANT,
+        borderValue=0,
+    )
+    return grown.view(bool)
+
+
+#: Fixed-point bits of the polygon vertices passed to ``cv2.fillConvexPoly`` (1/16 cell).
+_SHIFT = 4
+_CIRCLE = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+_CIRCLE_COS, _CIRCLE_SIN = np.cos(_CIRCLE), np.sin(_CIRCLE)
+_CORNER_X = np.array([-1.0, 1.0, 1.0, -1.0])
+_CORNER_Y = np.array([-1.0, -1.0, 1.0, 1.0])
+
+
+def footprint_polygons(
+    prims: Primitives,
+    resolution: float,
+    origin: tuple[float, float] = (0.0, 0.0),
+    box_mask: np.ndarray | None = None,
+    cylinder_mask: np.ndarray | None = None,
+) -> list[np.ndarray]:
+    """Footprints of the selected primitives, grown by half a cell, as ``(K, 2)`` int32 polygons in
+    fixed-point grid pixels (``x`` = column, ``y`` = row, ``1 << 4`` units a cell): what
+    :func:`rasterize` fills. Boxes are computed all at once (the same arithmetic as
+    :func:`~falter_gym.envs.primitives.box_corners_xy` on each row), cylinders as 24-gons."""
+    scale = (1 << _SHIFT) / resolution
+    offset = np.asarray(origin)
+    half = resolution / 2.0
+    polys: list[np.ndarray] = []
+    boxes = prims.boxes if box_mask is None else prims.boxes[np.asarray(box_mask, dtype=bool)]
+    n = len(boxes)
+    if n:
+        local = np.empty((n, 4, 2))  # corners (-hx,-hy), (hx,-hy), (hx,hy), (-hx,hy) of the grown boxes
+        local[:, :, 0] = (boxes[:, 3] + half)[:, None] * _CORNER_X
+        local[:, :, 1] = (boxes[:, 4] + half)[:, None] * _CORNER_Y
+        c, s = np.cos(boxes[:, 6]), np.sin(boxes[:, 6])
+        rot_t = np.empty((n, 2, 2))  # the boxes' rotation matrices, transposed
+        rot_t[:, 0, 0], rot_t[:, 0, 1], rot_t[:, 1, 0], rot_t[:, 1, 1] = c, s, -s, c
+        corners = np.matmul(local, rot_t) + boxes[:, None, :2]
+        polys.extend(np.rint((corners - offset) * scale - 0.5 * (1 << _SHIFT)).astype(np.int32))
+    cyls = prims.cylinders if cylinder_mask is None else prims.cylinders[np.asarray(cylinder_mask, dtype=bool)]
+    for cx, cy, _, rad, _ in cyls:
+        rr = (rad + half) / math.cos(math.pi / 24)
+        poly = np.stack([cx + rr * _CIRCLE_COS, cy + rr * _CIRCLE_SIN], axis=1)
+        polys.append(np.rint((poly - offset) * scale - 0.5 * (1 << _SHIFT)).astype(np.int32))
+    return polys
+
+
+def polygon_window(polys: list[np.ndarray], shape: tuple[int, int], margin: int = 0) -> tuple[int, int, int, int]:
+    """Cell rectangle ``(row0, col0, row1, col1)`` (exclusive ends, clipped to ``shape``) holding every
+    cell :func:`rasterize` can mark for ``polys``, grown by ``margin`` cells; empty when off the grid."""
+    pts = polys[0] if len(polys) == 1 else np.concatenate(polys)
+    lo, hi = pts.min(axis=0) >> _SHIFT, pts.max(axis=0) >> _SHIFT
+    r0, c0 = max(0, int(lo[1]) - 2 - margin), max(0, int(lo[0]) - 2 - margin)
+    r1, c1 = min(shape[0], int(hi[1]) + 3 + margin), min(shape[1], int(hi[0]) + 3 + margin)
+    return r0, c0, max(r0, r1), max(c0, c1)
+
+
 def rasterize(
     prims: Primitives,
     shape: tuple[int, int],
@@ -93,36 +172,30 @@ def rasterize(
     origin: tuple[float, float] = (0.0, 0.0),
     box_mask: np.ndarray | None = None,
     cylinder_mask: np.ndarray | None = None,
+    window: tuple[int, int, int, int] | None = None,
 ) -> np.ndarray:
     """Occupancy ``(rows, cols)`` of the footprints of the selected primitives.
 
     A cell is marked when the footprint comes within half a cell of its centre (conservative).
+    With ``window = (row0, col0, row1, col1)`` only that part of the grid is computed and returned
+    (the same cells as the full grid's ``[row0:row1, col0:col1]``; rasterisation is translation
+    invariant for whole-cell shifts).
     """
-    grid = np.zeros(shape, dtype=np.uint8)
-    shift = 4
-    scale = (1 << shift) / resolution
+    polys = footprint_polygons(prims, resolution, origin, box_mask, cylinder_mask)
+    return fill_polygons(polys, shape, window)
 
-    def to_px(xy: np.ndarray) -> np.ndarray:
-        px = (xy - np.asarray(origin)) * scale - 0.5 * (1 << shift)
-        return np.rint(px).astype(np.int32)
 
-    half = resolution / 2.0
-    for i in range(prims.n_boxes):
-        if box_mask is not None and not box_mask[i]:
-            continue
-        row = prims.boxes[i].copy()
-        row[3] += half
-        row[4] += half
-        cv2.fillConvexPoly(grid, to_px(box_corners_xy(row)), 1, lineType=cv2.LINE_8, shift=shift)
-    for i in range(prims.n_cylinders):
-        if cylinder_mask is not None and not cylinder_mask[i]:
-            continue
-        cx, cy, _, rad, _ = prims.cylinders[i]
-        ang = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
-        rr = (rad + half) / math.cos(math.pi / 24)
-        poly = np.stack([cx + rr * np.cos(ang), cy + rr * np.sin(ang)], axis=1)
-        cv2.fillConvexPoly(grid, to_px(poly), 1, lineType=cv2.LINE_8, shift=shift)
-    return grid.astype(bool)
+def fill_polygons(
+    polys: list[np.ndarray], shape: tuple[int, int], window: tuple[int, int, int, int] | None = None
+) -> np.ndarray:
+    """Cells of ``shape`` (or of its ``window``) covered by :func:`footprint_polygons` polygons."""
+    r0, c0, r1, c1 = (0, 0, shape[0], shape[1]) if window is None else window
+    grid = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    if grid.size:
+        shift = np.array([c0 << _SHIFT, r0 << _SHIFT], dtype=np.int32)
+        for px in polys:
+            cv2.fillConvexPoly(grid, px - shift if window else px, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+    return grid.view(bool)
 
 
 @dataclass

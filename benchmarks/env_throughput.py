@@ -1,0 +1,324 @@
+"""Throughput of the falter_gym environment on one CPU core (issue 6), in one run.
+
+Prints, each as the median and spread (inter-quartile range, min-max) over ``--repeats`` repeats:
+
+* ``Rooms-v0`` agent steps/s with random actions, resets included (64x48 depth, 15 Hz, one process);
+* the same with the FALTER expert choosing the actions (``falter_gym.baselines.FalterExpert``; the row
+  says "unavailable" when it cannot be imported);
+* ``reset()`` [ms] with a fresh procedural world (median over single resets, each a new seed);
+* one depth frame [ms] per backend (``raycast``, ``tiny``) from poses of real episodes;
+* the raw limit: the env's 16 physics substeps alone (controller + forces + contact test +
+  ``stepSimulation``, as ``FalterEnv.step`` runs them) plus one ray-cast depth frame alone, measured in
+  the same process; also bare ``stepSimulation`` x 16 + one frame, for reference;
+* the ratio env / limit;
+* 2-process ``SubprocVecEnv`` (``"falter_gym:falter_gym/Rooms-v0"``, one worker pinned per core) steps/s
+  and its scaling over one process (the plain loop) and over a 1-process ``SubprocVecEnv``.
+
+Everything except the ``SubprocVecEnv`` rows runs pinned to one core (``os.sched_setaffinity``); BLAS
+and OpenMP thread pools are limited to one thread, set before numpy is imported (spinning pool threads
+would share the pinned core). On a shared machine, run it when the cores are idle: other processes on
+the pinned core show up as a wide spread; rerun then.
+
+Usage::
+
+    PYTHONPATH=. python benchmarks/env_throughput.py [--core 1] [--repeats 5] [--steps 3000]
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+from importlib.metadata import version  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+import pybullet as pb  # noqa: E402
+
+import falter_gym  # noqa: E402,F401  (registers the ids)
+
+ENV_ID = "falter_gym/Rooms-v0"
+
+
+# ---------------------------------------------------------------------------------------------- utils
+class Row:
+    """One printed metric: values of the repeats and how to show them."""
+
+    def __init__(self, name: str, unit: str, values: list[float], digits: int = 1, note: str = "") -> None:
+        self.name, self.unit, self.values, self.digits, self.note = name, unit, values, digits, note
+
+    def line(self) -> str:
+        if not self.values:
+            return f"{self.name:<52} {'unavailable':>10}  {self.note}"
+        v = sorted(self.values)
+        med = statistics.median(v)
+        q1, q3 = (np.percentile(v, 25), np.percentile(v, 75)) if len(v) > 1 else (v[0], v[0])
+        d = self.digits
+        spread = f"IQR {q1:.{d}f}-{q3:.{d}f}, range {v[0]:.{d}f}-{v[-1]:.{d}f}, n={len(v)}"
+        return f"{self.name:<52} {med:>10.{d}f} {self.unit:<8} ({spread}) {self.note}".rstrip()
+
+
+def pin(core: int) -> None:
+    os.sched_setaffinity(0, {core})
+
+
+def make_env(**overrides: object) -> gym.Env:
+    return gym.make(ENV_ID, **overrides)
+
+
+def random_actions(n: int, seed: int) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-1.0, 1.0, (n, 4)).astype(np.float32)
+
+
+def run_steps(env: gym.Env, n: int, seed: int, policy: Callable | None = None) -> tuple[float, int]:
+    """Agent steps/s over ``n`` steps (resets included, each episode a new seed); returns (rate, resets)."""
+    actions = random_actions(n, seed)
+    obs, _ = env.reset(seed=seed)
+    state, start = None, np.array([True])
+    resets = 0
+    t0 = time.perf_counter()
+    for i in range(n):
+        if policy is None:
+            a = actions[i]
+        else:
+            a, state = policy(obs, state=state, episode_start=start, deterministic=True)
+        obs, _, terminated, truncated, _ = env.step(a)
+        start = np.array([terminated or truncated])
+        if terminated or truncated:
+            resets += 1
+            obs, _ = env.reset(seed=seed + 1 + resets)
+    return n / (time.perf_counter() - t0), resets
+
+
+# ---------------------------------------------------------------------------------------------- parts
+def bench_reset(env: gym.Env, n: int, seed: int) -> list[float]:
+    """Per-reset times [ms], each reset a fresh procedural world."""
+    out = []
+    for k in range(n):
+        t0 = time.perf_counter()
+        env.reset(seed=seed + k)
+        out.append((time.perf_counter() - t0) * 1e3)
+    return out
+
+
+def episode_poses(env: gym.Env, n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Camera poses from random-action episodes in the world of ``seed`` (restarted there after each
+    episode): the places a depth frame is really rendered from."""
+    base = env.unwrapped
+    poses = []
+    env.reset(seed=seed)
+    actions = random_actions(n, seed)
+    for a in actions:
+        _, _, term, trunc, _ = env.step(a)
+        poses.append(base.camera_pose())
+        if term or trunc:
+            env.reset(seed=seed)
+    return poses
+
+
+def bench_depth(env: gym.Env, poses: list, repeats: int) -> list[float]:
+    """Median time [ms] of one frame (backend z-depth + clamping) over ``poses``, once per repeat."""
+    sensor = env.unwrapped.sensor
+    out = []
+    for _ in range(repeats):
+        t = []
+        for origin, rot in poses:
+            t0 = time.perf_counter()
+            sensor.capture(origin, rot)
+            t.append(time.perf_counter() - t0)
+        out.append(statistics.median(t) * 1e3)
+    return out
+
+
+def bench_physics(env: gym.Env, n_agent_steps: int, seed: int) -> tuple[list[float], list[float]]:
+    """Time [ms] of one agent step's physics alone: ``n_substeps`` x (controller + forces + contact test +
+    stepSimulation), exactly the env's inner loop, and bare ``stepSimulation`` x ``n_substeps``.
+    Commands are random hover-ish set-points; the copter is re-placed at the start when it leaves."""
+    base = env.unwrapped
+    env.reset(seed=seed)
+    copter, scene, c = base.copter, base.scene, base.client
+    start, yaw = tuple(base.world.start), base.world.start_yaw
+    rng = np.random.default_rng(seed)
+    full, bare = [], []
+    for _ in range(n_agent_steps):
+        v = tuple(float(x) for x in rng.uniform(-0.5, 0.5, 3))
+        w = float(rng.uniform(-0.5, 0.5))
+        body = copter.body_id
+        t0 = time.perf_counter()
+        for _ in range(base.n_substeps):
+            pos = copter.apply_step(v, w)
+            touching = scene.touching(body, pos)
+            pb.stepSimulation(physicsClientId=c)
+            if touching:
+                break
+        t1 = time.perf_counter()
+        for _ in range(base.n_substeps):
+            pb.stepSimulation(physicsClientId=c)
+        t2 = time.perf_counter()
+        full.append((t1 - t0) * 1e3)
+        bare.append((t2 - t1) * 1e3)
+        if np.linalg.norm(np.asarray(copter.position()) - start) > 1.0 or touching:
+            copter.reset(start, yaw)
+    return full, bare
+
+
+def _pinned_env_fn(core: int) -> Callable[[], gym.Env]:
+    def make() -> gym.Env:
+        os.sched_setaffinity(0, {core})
+        return gym.make("falter_gym:falter_gym/Rooms-v0")
+
+    return make
+
+
+def bench_subproc(n_envs: int, n_steps: int, seed: int) -> float:
+    """Total agent steps/s of a ``SubprocVecEnv`` with ``n_envs`` workers, one per core, random actions."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    cores = sorted(os.sched_getaffinity(0))
+    venv = SubprocVecEnv([_pinned_env_fn(cores[i % len(cores)]) for i in range(n_envs)])
+    try:
+        venv.seed(seed)
+        venv.reset()
+        actions = random_actions(n_steps * n_envs, seed).reshape(n_steps, n_envs, 4)
+        for a in actions[:50]:  # warm-up: numba caches loaded, first worlds built
+            venv.step(a)
+        t0 = time.perf_counter()
+        for a in actions[50:]:
+            venv.step(a)
+        return (n_steps - 50) * n_envs / (time.perf_counter() - t0)
+    finally:
+        venv.close()
+
+
+# ---------------------------------------------------------------------------------------------- main
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--core", type=int, default=max(os.sched_getaffinity(0)), help="core to pin to")
+    parser.add_argument("--repeats", type=int, default=5, help="repeats of every measurement")
+    parser.add_argument("--steps", type=int, default=3000, help="agent steps per throughput repeat")
+    parser.add_argument("--expert-steps", type=int, default=1500, help="agent steps per expert repeat")
+    parser.add_argument("--resets", type=int, default=100, help="resets per reset() repeat")
+    parser.add_argument("--vec-steps", type=int, default=1500, help="VecEnv steps per env per repeat")
+    parser.add_argument("--seed", type=int, default=1_000_000, help="first episode seed (held-out split)")
+    parser.add_argument("--no-vec", action="store_true", help="skip the SubprocVecEnv rows")
+    args = parser.parse_args()
+    all_cores = sorted(os.sched_getaffinity(0))
+    pin(args.core)
+
+    env = make_env()
+    tiny = make_env(depth_backend="tiny")
+    try:
+        from falter_gym.baselines import FalterExpert
+
+        expert = FalterExpert.from_env(env)
+        expert_note = ""
+    except Exception as exc:  # the expert is optional here
+        expert, expert_note = None, f"(FalterExpert not importable: {type(exc).__name__}: {exc})"
+
+    # Warm-up: numba caches, first worlds, pybullet allocations.
+    run_steps(env, 300, args.seed)
+    bench_reset(env, 20, args.seed)
+    poses = episode_poses(env, 200, args.seed + 7)
+    tiny.reset(seed=args.seed + 7)  # the world of the poses
+    tiny.unwrapped.sensor.capture(*poses[0])
+
+    steps, steps_expert, resets_ms, ray_ms, tiny_ms, phys_ms, bare_ms = [], [], [], [], [], [], []
+    episode_lengths = []
+    for rep in range(args.repeats):
+        s = args.seed + 100_000 * rep
+        rate, n_resets = run_steps(env, args.steps, s)
+        steps.append(rate)
+        episode_lengths.append(args.steps / max(1, n_resets))
+        if expert is not None:
+            steps_expert.append(run_steps(env, args.expert_steps, s + 50_000, expert.predict)[0])
+        resets_ms.extend(bench_reset(env, args.resets, s + 70_000))
+        env.reset(seed=args.seed + 7)  # both envs now hold the world the poses come from
+        ray_ms += bench_depth(env, poses, 1)
+        tiny_ms += bench_depth(tiny, poses, 1)
+        full, bare = bench_physics(env, 300, s + 90_000)
+        phys_ms.append(statistics.median(full))
+        bare_ms.append(statistics.median(bare))
+
+    limit = [1e3 / (p + r) for p, r in zip(phys_ms, ray_ms)]
+    limit_bare = [1e3 / (p + r) for p, r in zip(bare_ms, ray_ms)]
+    ratio = [a / b for a, b in zip(steps, limit)]
+    n_sub = env.unwrapped.n_substeps
+
+    rows = [
+        Row(
+            f"{ENV_ID} steps/s, random actions, resets incl.",
+            "steps/s",
+            steps,
+            0,
+            f"[~{statistics.median(episode_lengths):.0f} steps/episode]",
+        ),
+        Row(f"{ENV_ID} steps/s, expert acting, resets incl.", "steps/s", steps_expert, 0, expert_note),
+        Row("reset() with a fresh procedural world", "ms", resets_ms, 2),
+        Row("depth frame 64x48, raycast backend (default)", "ms", ray_ms, 3),
+        Row("depth frame 64x48, tiny backend (TinyRenderer)", "ms", tiny_ms, 3),
+        Row(f"physics alone: {n_sub} substeps (controller+contact+step)", "ms", phys_ms, 3),
+        Row(f"bare stepSimulation x {n_sub}", "ms", bare_ms, 3),
+        Row("raw limit: physics + one raycast frame", "steps/s", limit, 0),
+        Row("raw limit, bare: stepSimulation only + one frame", "steps/s", limit_bare, 0),
+        Row("ratio env / raw limit", "", ratio, 2),
+    ]
+    env.close()
+    tiny.close()
+
+    vec_rows: list[Row] = []
+    if not args.no_vec and len(all_cores) >= 2:
+        os.sched_setaffinity(0, set(all_cores))  # workers pin themselves, one per core
+        one, two, base_rate = [], [], []
+        for rep in range(args.repeats):
+            s = args.seed + 100_000 * rep + 30_000
+            one.append(bench_subproc(1, args.vec_steps, s))
+            two.append(bench_subproc(2, args.vec_steps, s))
+            pin(args.core)
+            e = make_env()
+            run_steps(e, 200, s)
+            base_rate.append(run_steps(e, args.vec_steps, s)[0])
+            e.close()
+            os.sched_setaffinity(0, set(all_cores))
+        vec_rows = [
+            Row("SubprocVecEnv, 1 process: total steps/s", "steps/s", one, 0),
+            Row("SubprocVecEnv, 2 processes: total steps/s", "steps/s", two, 0),
+            Row("one process, plain loop (same repeats)", "steps/s", base_rate, 0),
+            Row("2-process scaling over one process (plain loop)", "x", [a / b for a, b in zip(two, base_rate)], 2),
+            Row("2-process scaling over 1-process SubprocVecEnv", "x", [a / b for a, b in zip(two, one)], 2),
+        ]
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    print(f"falter_gym env throughput | {cpu} | {len(all_cores)} cores, pinned to core {args.core}")
+    print(
+        f"python {platform.python_version()}, pybullet {version('pybullet')}, numba {version('numba')}, "
+        f"numpy {np.__version__}; repeats {args.repeats}, {args.steps} steps per throughput repeat"
+    )
+    print("-" * 100)
+    for row in rows + vec_rows:
+        print(row.line())
+    targets = [
+        ("steps/s random >= 1000", statistics.median(steps) >= 1000),
+        ("steps/s expert >= 700", bool(steps_expert) and statistics.median(steps_expert) >= 700),
+        ("reset() median <= 5 ms", statistics.median(resets_ms) <= 5.0),
+        ("env/limit >= 0.8", statistics.median(ratio) >= 0.8),
+    ]
+    if vec_rows:
+        targets.append(("2-process SubprocVecEnv >= 1.7x", statistics.median(vec_rows[3].values) >= 1.7))
+    print("-" * 100)
+    print("targets: " + "; ".join(f"{name}: {'met' if ok else 'NOT met'}" for name, ok in targets))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,88 @@
+"""Cheap pre-filter for contact queries: which static primitives can be within a distance of a sphere.
+
+:class:`falter_gym.envs.scene.Scene` reproduces Bullet's contact reporting between the copter and every
+primitive with an exact pybullet query per primitive, but only for the primitives this module cannot
+rule out: a primitive whose exact Euclidean distance to the copter's bounding sphere exceeds the contact
+threshold cannot produce a contact. In free flight no primitive is that close, so no query runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    from numba import njit as _njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    HAVE_NUMBA = False
+
+
+def _jit(fn):  # type: ignore[no-untyped-def]
+    return _njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
+
+
+@_jit
+def _candidates(x, y, z, boxes, box_reach, cylinders, cyl_reach, out):  # type: ignore[no-untyped-def]
+    """Indices (boxes first, then ``n_boxes + j`` for cylinders) of the primitives whose distance to the
+    point ``(x, y, z)`` is at most their ``reach``; written to ``out``, count returned.
+
+    ``boxes`` rows: cx, cy, cz, hx, hy, hz, cos(yaw), sin(yaw); ``cylinders`` rows: cx, cy, cz, r, hz.
+    """
+    n = 0
+    nb = boxes.shape[0]
+    for i in range(nb):
+        dx, dy, dz = x - boxes[i, 0], y - boxes[i, 1], z - boxes[i, 2]
+        c, s = boxes[i, 6], boxes[i, 7]
+        lx = abs(c * dx + s * dy) - boxes[i, 3]
+        ly = abs(-s * dx + c * dy) - boxes[i, 4]
+        lz = abs(dz) - boxes[i, 5]
+        d2 = max(lx, 0.0) ** 2 + max(ly, 0.0) ** 2 + max(lz, 0.0) ** 2
+        if d2 <= box_reach[i] * box_reach[i]:
+            out[n] = i
+            n += 1
+    for j in range(cylinders.shape[0]):
+        radial = math.hypot(x - cylinders[j, 0], y - cylinders[j, 1]) - cylinders[j, 3]
+        axial = abs(z - cylinders[j, 2]) - cylinders[j, 4]
+        d2 = max(radial, 0.0) ** 2 + max(axial, 0.0) ** 2
+        if d2 <= cyl_reach[j] * cyl_reach[j]:
+            out[n] = nb + j
+            n += 1
+    return n
+
+
+class ProximityFilter:
+    """Primitives of a world that may lie within ``reach`` [m] of a point.
+
+    Args:
+        boxes: ``(N, 7)`` box rows (see :mod:`falter_gym.envs.primitives`).
+        cylinders: ``(M, 5)`` cylinder rows.
+        box_reach, cylinder_reach: per-primitive distance [m] (e.g. a bounding-sphere radius plus a
+            contact threshold) within which a primitive counts as a candidate.
+    """
+
+    def __init__(
+        self, boxes: np.ndarray, cylinders: np.ndarray, box_reach: np.ndarray, cylinder_reach: np.ndarray
+    ) -> None:
+        b = np.asarray(boxes, dtype=float).reshape(-1, 7)
+        self.boxes = np.ascontiguousarray(np.column_stack([b[:, :6], np.cos(b[:, 6]), np.sin(b[:, 6])]))
+        self.cylinders = np.ascontiguousarray(np.asarray(cylinders, dtype=float).reshape(-1, 5))
+        self.box_reach = np.ascontiguousarray(box_reach, dtype=float)
+        self.cylinder_reach = np.ascontiguousarray(cylinder_reach, dtype=float)
+        self._out = np.empty(len(self.boxes) + len(self.cylinders), dtype=np.int64)
+
+    def candidates(self, point: tuple[float, float, float] | np.ndarray) -> np.ndarray:
+        """Indices (boxes, then ``n_boxes + j`` for cylinder ``j``) of the primitives within reach."""
+        n = _candidates(
+            float(point[0]),
+            float(point[1]),
+            float(point[2]),
+            self.boxes,
+            self.box_reach,
+            self.cylinders,
+            self.cylinder_reach,
+            self._out,
+        )
+        return self._out[:n].copy() if n else self._out[:0]
