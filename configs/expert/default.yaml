@@ -1,4 +1,5 @@
-# The tuned FALTER expert. Every key is documented in falter_gym/baselines/expert.py (ExpertConfig).
+# The tuned FALTER expert: the per-frame pipeline plus a 2.5D obstacle memory and map A* (planner: mapping).
+# Every key is documented in falter_gym/baselines/expert.py (ExpertConfig).
 base_rect_wh: [150, 50]
 base_image_wh: [640, 480]
 rect_margin: 1.3

@@ -7,3 +7,5 @@ rect_margin: 1.0
 far_levels: [3.0]
 min_blob_area: 0.0
 kalman_sensor_var: 1.0
+# The thesis's planner had no memory between frames: the per-frame pipeline only.
+planner: situational
