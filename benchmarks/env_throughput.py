@@ -11,10 +11,12 @@ Prints, each as the median and spread (inter-quartile range, min-max) over ``--r
   ``stepSimulation``, as ``FalterEnv.step`` runs them) plus one ray-cast depth frame alone, measured in
   the same process; also bare ``stepSimulation`` x 16 + one frame, for reference;
 * the ratio env / limit;
-* 2-process ``SubprocVecEnv`` (``"falter_gym:falter_gym/Rooms-v0"``, one worker pinned per core) steps/s
-  and its scaling over one process (the plain loop) and over a 1-process ``SubprocVecEnv``.
+* 2-process ``SubprocVecEnv`` (``"falter_gym:falter_gym/Rooms-v0"``) total steps/s and its scaling over
+  one process (the plain loop) and over a 1-worker ``SubprocVecEnv``; for reference, two independent
+  single-env processes pinned to two cores at the same time (no IPC at all): what the machine allows;
+  and a ``SubprocVecEnv`` of a no-work env with the same spaces and info: the IPC round trip alone.
 
-Everything except the ``SubprocVecEnv`` rows runs pinned to one core (``os.sched_setaffinity``); BLAS
+Everything except the multi-process rows runs pinned to one core (``os.sched_setaffinity``); BLAS
 and OpenMP thread pools are limited to one thread, set before numpy is imported (spinning pool threads
 would share the pinned core). On a shared machine, run it when the cores are idle: other processes on
 the pinned core show up as a wide spread; rerun then.
@@ -32,11 +34,11 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-from importlib.metadata import version  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
+from importlib.metadata import version  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
@@ -169,20 +171,16 @@ def bench_physics(env: gym.Env, n_agent_steps: int, seed: int) -> tuple[list[flo
     return full, bare
 
 
-def _pinned_env_fn(core: int) -> Callable[[], gym.Env]:
-    def make() -> gym.Env:
-        os.sched_setaffinity(0, {core})
-        return gym.make("falter_gym:falter_gym/Rooms-v0")
-
-    return make
+def _make_rooms() -> gym.Env:
+    return gym.make("falter_gym:falter_gym/Rooms-v0")
 
 
 def bench_subproc(n_envs: int, n_steps: int, seed: int) -> float:
-    """Total agent steps/s of a ``SubprocVecEnv`` with ``n_envs`` workers, one per core, random actions."""
+    """Total agent steps/s of a ``SubprocVecEnv`` with ``n_envs`` workers (scheduled by the OS over the
+    process's cores), random actions, auto-resets included."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    cores = sorted(os.sched_getaffinity(0))
-    venv = SubprocVecEnv([_pinned_env_fn(cores[i % len(cores)]) for i in range(n_envs)])
+    venv = SubprocVecEnv([_make_rooms] * n_envs)
     try:
         venv.seed(seed)
         venv.reset()
@@ -195,6 +193,69 @@ def bench_subproc(n_envs: int, n_steps: int, seed: int) -> float:
         return (n_steps - 50) * n_envs / (time.perf_counter() - t0)
     finally:
         venv.close()
+
+
+class _ConstantEnv(gym.Env):
+    """The spaces and info keys of ``Rooms-v0`` but no work: a ``SubprocVecEnv`` of it measures the
+    cost of the inter-process round trip alone."""
+
+    def __init__(self) -> None:
+        real = make_env()
+        self.observation_space, self.action_space = real.observation_space, real.action_space
+        self._obs, info = real.reset(seed=0)
+        self._info = dict(info)
+        real.close()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        return self._obs, dict(self._info)
+
+    def step(self, action: np.ndarray) -> tuple[dict, float, bool, bool, dict]:
+        return self._obs, 0.0, False, False, dict(self._info)
+
+
+def bench_subproc_constant(n_envs: int, n_steps: int) -> float:
+    """Total steps/s of a ``SubprocVecEnv`` of :class:`_ConstantEnv` (the IPC ceiling)."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = SubprocVecEnv([_ConstantEnv] * n_envs)
+    try:
+        venv.reset()
+        a = np.zeros((n_envs, 4), np.float32)
+        for _ in range(100):
+            venv.step(a)
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            venv.step(a)
+        return n_steps * n_envs / (time.perf_counter() - t0)
+    finally:
+        venv.close()
+
+
+def _independent_worker(core: int, n_steps: int, seed: int, go, out) -> None:  # type: ignore[no-untyped-def]
+    os.sched_setaffinity(0, {core})
+    env = make_env()
+    run_steps(env, 200, seed)
+    go.wait()
+    out.put(run_steps(env, n_steps, seed)[0])
+    env.close()
+
+
+def bench_independent(cores: list[int], n_steps: int, seed: int) -> float:
+    """Total agent steps/s of ``len(cores)`` independent single-env processes, one pinned per core, run
+    at the same time (no IPC): what the machine itself allows a second process to add."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("forkserver")
+    go, out = ctx.Event(), ctx.Queue()
+    procs = [ctx.Process(target=_independent_worker, args=(c, n_steps, seed + i, go, out)) for i, c in enumerate(cores)]
+    for p in procs:
+        p.start()
+    time.sleep(3.0)  # let both load and warm up
+    go.set()
+    rates = [out.get() for _ in procs]
+    for p in procs:
+        p.join()
+    return sum(rates)
 
 
 # ---------------------------------------------------------------------------------------------- main
@@ -274,24 +335,30 @@ def main() -> None:
 
     vec_rows: list[Row] = []
     if not args.no_vec and len(all_cores) >= 2:
-        os.sched_setaffinity(0, set(all_cores))  # workers pin themselves, one per core
-        one, two, base_rate = [], [], []
+        one, two, base_rate, indep, ipc_one, ipc_two = [], [], [], [], [], []
         for rep in range(args.repeats):
             s = args.seed + 100_000 * rep + 30_000
+            os.sched_setaffinity(0, set(all_cores))
             one.append(bench_subproc(1, args.vec_steps, s))
             two.append(bench_subproc(2, args.vec_steps, s))
+            ipc_one.append(bench_subproc_constant(1, args.vec_steps))
+            ipc_two.append(bench_subproc_constant(2, args.vec_steps))
+            indep.append(bench_independent(all_cores[:2], args.vec_steps, s))
             pin(args.core)
             e = make_env()
             run_steps(e, 200, s)
             base_rate.append(run_steps(e, args.vec_steps, s)[0])
             e.close()
-            os.sched_setaffinity(0, set(all_cores))
         vec_rows = [
-            Row("SubprocVecEnv, 1 process: total steps/s", "steps/s", one, 0),
-            Row("SubprocVecEnv, 2 processes: total steps/s", "steps/s", two, 0),
             Row("one process, plain loop (same repeats)", "steps/s", base_rate, 0),
-            Row("2-process scaling over one process (plain loop)", "x", [a / b for a, b in zip(two, base_rate)], 2),
-            Row("2-process scaling over 1-process SubprocVecEnv", "x", [a / b for a, b in zip(two, one)], 2),
+            Row("SubprocVecEnv, 1 worker: total steps/s", "steps/s", one, 0),
+            Row("SubprocVecEnv, 2 workers: total steps/s", "steps/s", two, 0),
+            Row("2-process SubprocVecEnv scaling over one process", "x", [a / b for a, b in zip(two, base_rate)], 2),
+            Row("2-process scaling over 1-worker SubprocVecEnv", "x", [a / b for a, b in zip(two, one)], 2),
+            Row("SubprocVecEnv of a no-work env, 1 worker (IPC only)", "steps/s", ipc_one, 0),
+            Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
+            Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
+            Row("  their scaling over one process (machine limit)", "x", [a / b for a, b in zip(indep, base_rate)], 2),
         ]
 
     cpu = platform.processor() or platform.machine()

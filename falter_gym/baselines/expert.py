@@ -61,7 +61,7 @@ class ExpertConfig:
     plan_ahead: float = param(3.0, "plan toward a point this far along the waypoint's direction [m]", low=0.5)
     known_space_only: bool = param(True, "plan only through floor cells the camera has looked through")
     prefer_reachable_band: bool = param(
-        False,
+        True,
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
@@ -434,22 +434,36 @@ class FalterExpert:
         memory.obstacles.add_points(np.column_stack([xy[keep], z[keep]]))
         return pts
 
-    def _mark_seen(self, depth: np.ndarray, p: np.ndarray, memory: ExpertMemory) -> None:
-        """Mark the floor cells the camera looked over: along each image column, out to the farthest reading
-        in that column (at some height), and the copter's own disc. Occupancy per band stays separate."""
+    def _mark_seen(self, depth: np.ndarray, p: np.ndarray, height: float, memory: ExpertMemory) -> None:
+        """Mark, per height band, the floor cells the camera looked through: each (sub-sampled) pixel's ray
+        observes a band over the stretch where the ray's height lies inside it, up to its reading. Plus the
+        copter's own disc in every band."""
         cam, c = self.camera, self.cfg
-        assert memory.obstacles is not None
-        h = cam.height
-        reach = depth.max(axis=0) - c.map_resolution  # observed out to the farthest reading of the column
-        steps = np.arange(0.0, cam.max_depth, c.map_resolution / 2.0)
-        ray_xy = self.rays[h // 2, :, :2]  # (W, 2) per column, forward component 1
-        t = np.minimum(steps[None, :], reach[:, None])  # (W, S) z-depth along each column
-        pts = ray_xy[:, None, :] * t[..., None] + np.asarray(cam.camera_offset[:2])
-        world = p + rotate_z(pts.reshape(-1, 2), memory.yaw)
+        omap = memory.obstacles
+        assert omap is not None
+        rays = self.rays[::2, ::2].reshape(-1, 3)
+        reach = depth[::2, ::2].reshape(-1)
+        hc = height + cam.camera_offset[2]
+        steps = np.arange(0.0, cam.max_depth + 1e-9, c.map_resolution)
+        off = np.asarray(cam.camera_offset[:2])
+        for k, zc in enumerate(c.band_centres):
+            lo, hi = zc - c.band_half - hc, zc + c.band_half - hc
+            s = rays[:, 2]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t1, t2 = lo / s, hi / s
+            t_lo = np.where(np.abs(s) < 1e-9, np.where((lo <= 0) & (hi >= 0), 0.0, np.inf), np.minimum(t1, t2))
+            t_hi = np.where(np.abs(s) < 1e-9, np.where((lo <= 0) & (hi >= 0), np.inf, -np.inf), np.maximum(t1, t2))
+            t_lo, t_hi = np.maximum(t_lo, 0.0), np.minimum(t_hi, reach - c.map_resolution)
+            inside = (steps[None, :] >= t_lo[:, None]) & (steps[None, :] <= t_hi[:, None])
+            pi, si = np.nonzero(inside)
+            if len(pi) == 0:
+                continue
+            pts = rays[pi, :2] * steps[si, None] + off
+            omap.mark_seen(p + rotate_z(pts, memory.yaw), k)
         ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
         rr = np.linspace(0.0, cam.copter_width / 2.0 + c.map_margin, 4)
         disc = p + np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
-        memory.obstacles.mark_seen(np.vstack([world, disc]))
+        omap.mark_seen(disc)
 
     def _plan_mapping(self, depth_u8: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
         c, cam = self.cfg, self.camera
@@ -460,7 +474,7 @@ class FalterExpert:
         goal_dist = float(np.hypot(goal[0], goal[1]))
         p = self._localise(state, memory)
         pts = self._map_points(depth, binary, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
-        self._mark_seen(depth, p, memory)
+        self._mark_seen(depth, p, height, memory)
         omap = memory.obstacles
         assert omap is not None
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
@@ -485,6 +499,8 @@ class FalterExpert:
         # (up to the free cell nearest the target).
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
             for k in order if (require or not self.cfg.prefer_reachable_band) else [0]:
+                if k and k != memory.band and not self._other_band_clears(omap, k, p, targets[0], half):
+                    continue
                 path_xy = None
                 for target in targets:
                     ladder = (c.map_margin, c.map_margin / 3.0, 0.0)
@@ -502,6 +518,7 @@ class FalterExpert:
                             prev,
                             memory.side,
                             require,
+                            memory.yaw,
                         )
                         if path_xy is not None:
                             memory.margin = margin
@@ -526,23 +543,25 @@ class FalterExpert:
         if np.linalg.norm(steer_odom - p) < 0.3 and len(path_xy) > 2:
             steer_odom = path_xy[2]
         d_xy = rotate_z(steer_odom - p, -memory.yaw)
-        direction = np.array([d_xy[0], d_xy[1], target_h - height])
-        bearing = math.atan2(direction[1], direction[0])
-        clear = (
-            self.tube_clearance(pts, direction, c.slow_clearance, memory.margin)
-            if abs(bearing) < math.radians(25)
-            else c.slow_clearance
-        )
+        dz = target_h - height
+        bearing = math.atan2(d_xy[1], d_xy[0])
+        if abs(dz) > c.height_tolerance:
+            # Change height first, in place (the memory says this cell is free in the target band).
+            up = c.vertical_gain * dz / cam.max_speed
+            action = np.array([0.0, 0.0, up, c.yaw_gain * bearing / cam.max_yaw_rate], dtype=np.float32)
+            return PlanResult(np.clip(action, -1.0, 1.0), binary, mode="climb", extra={"band": memory.band})
+        direction = np.array([d_xy[0], d_xy[1], 0.0])
+        clear = c.slow_clearance
+        if abs(bearing) < math.radians(25):  # the current frame checks the path at the target height
+            clear = self.tube_clearance(pts - np.array([0.0, 0.0, dz]), direction, c.slow_clearance, memory.margin)
         if clear < c.stop_clearance:
             return PlanResult(self._brake_and_turn(depth, bearing, height, memory), binary, mode="brake")
         # Known-free space around the path: fly the path direction itself (sideways too), slower while the
         # camera does not yet look along it, and turn the camera toward it.
         speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
         speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, float(np.linalg.norm(d_xy)) * 1.5))
-        if abs(target_h - height) > c.height_tolerance:
-            speed *= 0.15  # change height first, then pass over or under
         horiz = d_xy / max(float(np.linalg.norm(d_xy)), 1e-6)
-        up = c.vertical_gain * (target_h - height) / cam.max_speed
+        up = c.vertical_gain * dz / cam.max_speed
         yaw = c.yaw_gain * bearing / cam.max_yaw_rate
         action = np.clip(np.array([speed * horiz[0], speed * horiz[1], up, yaw], dtype=np.float32), -1.0, 1.0)
         return PlanResult(
@@ -552,6 +571,21 @@ class FalterExpert:
             path=np.column_stack([path_xy, np.full(len(path_xy), target_h)]),
             extra={"clearance": clear, "band": memory.band},
         )
+
+    def _other_band_clears(self, omap: ObstacleMap, band: int, p: np.ndarray, target: np.ndarray,
+                           half: int) -> bool:
+        """True if the straight corridor toward ``target`` is blocked at cruise height by something that the
+        memory has seen is absent at ``band``'s height (a hanging or low obstacle, not a full-height one)."""
+        c, cam = self.cfg, self.camera
+        occ0, lo = omap.window(0, p, half, c.map_min_hits)
+        occk, _ = omap.window(band, p, half, c.map_min_hits)
+        a = omap.to_cell(p) - lo
+        b = np.clip(omap.to_cell(target) - lo, 0, occ0.shape[0] - 1)
+        corridor = np.zeros(occ0.shape, np.uint8)
+        width = max(1, int(round(cam.copter_width / c.map_resolution)))
+        cv2.line(corridor, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 1, thickness=width)
+        corridor = corridor.astype(bool)
+        return bool((occ0 & corridor).any()) and not bool((occk & corridor).any())
 
     @staticmethod
     def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
@@ -573,6 +607,7 @@ class FalterExpert:
         previous: np.ndarray | None = None,
         side: int = 0,
         require_goal: bool = False,
+        yaw: float = 0.0,
     ) -> np.ndarray | None:
         """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
 
@@ -582,8 +617,15 @@ class FalterExpert:
         occ, lo = omap.window(band, p, half, c.map_min_hits)
         grid = inflate(occ, radius)
         if c.known_space_only and omap.seen is not None:
+            # Unobserved cells block, except ahead inside the camera's view cone (occluded space the
+            # camera will see on the way; the current-frame tube check guards it).
             unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
-            grid |= unseen
+            rr, cc = np.mgrid[0 : grid.shape[0], 0 : grid.shape[1]]
+            ctr = omap.to_cell(p) - lo
+            dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
+            rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
+            cone = (rel < math.radians(self.camera.hfov_deg / 2.0)) & (np.hypot(dx, dy) < self.camera.max_depth + 0.5)
+            grid |= unseen & ~cone
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
         if grid[start]:
             grid = inflate(occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out with less margin
@@ -718,6 +760,6 @@ class FalterExpert:
         else:
             turn = 1.0 if left_open >= right_open else -1.0
         memory.turn = turn
-        back = -0.3 if float(depth.min()) <= cam.min_depth + 0.05 else 0.0
+        back = 0.0  # never back off blind: nothing behind the copter is seen
         up = c.vertical_gain * (min(max(height, c.min_height), c.max_height) - height) / cam.max_speed
         return np.clip(np.array([back, 0.0, up, 0.6 * turn], dtype=np.float32), -1, 1)

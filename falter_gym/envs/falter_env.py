@@ -16,10 +16,10 @@ from gymnasium import spaces
 
 from falter_gym.envs.config import EnvConfig, load_env_config
 from falter_gym.envs.generation import generate_corridor, generate_rooms, world_from_png, world_from_text
-from falter_gym.envs.quadrotor import Quadrotor
+from falter_gym.envs.quadrotor import Kinematics, Quadrotor
 from falter_gym.envs.route import Route
 from falter_gym.envs.scene import Scene
-from falter_gym.envs.sensor import DepthSensor, RayCastBackend, TinyRendererBackend, encode_depth
+from falter_gym.envs.sensor import DepthSensor, RayCastBackend, TinyRendererBackend
 from falter_gym.envs.vehicle import load_vehicle
 from falter_gym.envs.world import World
 
@@ -42,6 +42,7 @@ STATE_FIELDS: tuple[str, ...] = (
     "pitch",
 )
 _STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15, 3.15], dtype=np.float32)
+_STATE_LOW = -_STATE_LIMITS
 
 
 class FalterEnv(gym.Env):
@@ -152,6 +153,12 @@ class FalterEnv(gym.Env):
         self._set_physics()
         # Visual shapes only where something renders them (the ray-cast backend and physics need none).
         visuals = render_mode is not None or self.cfg.depth_backend == "tiny"
+        if not visuals:
+            # Without a renderer pybullet also skips turning every new body's shapes into TinyRenderer
+            # meshes, which is most of the cost of creating a body (0.4 -> 0.1 ms for a cylinder).
+            renderer = pb.loadPlugin("tinyRendererPlugin", physicsClientId=self.client)  # its id, loaded already
+            if renderer >= 0:
+                pb.unloadPlugin(renderer, physicsClientId=self.client)
         self.copter = Quadrotor(self.client, self.vehicle, 1.0 / self.cfg.physics_hz, visuals=visuals)
         self.scene = Scene(
             self.client, visuals=visuals, probe_cylinder=(self.vehicle.guard_radius, self.vehicle.body_height)
@@ -163,6 +170,9 @@ class FalterEnv(gym.Env):
         self.route: Route | None = None
         self._sensor_rng = np.random.default_rng(0)
         self._trajectory: list[np.ndarray] = []
+        self._camera_offset = np.asarray(self.vehicle.camera_offset, dtype=float)
+        self._kin: Kinematics | None = None  # the copter's state after the last step / reset / place
+        self._route_s = self._remaining = 0.0
 
     # ------------------------------------------------------------------ worlds
     def _load_fixed_world(self) -> World | None:
@@ -208,16 +218,17 @@ class FalterEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (4,):
             raise ValueError(f"action must have shape (4,), got {np.shape(action)}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        if np.any(np.abs(a) > 1.0 + 1e-6):
-            gym.logger.warn(f"action {a.tolist()} outside [-1, 1]; clipped")
-            a = np.clip(a, -1.0, 1.0)
-        yaw = self.copter.yaw()
+        values = a.tolist()
+        if not all(map(math.isfinite, values)):
+            raise ValueError(f"action must be finite, got {values}")
+        if any(abs(x) > 1.0 + 1e-6 for x in values):
+            gym.logger.warn(f"action {values} outside [-1, 1]; clipped")
+            values = [min(1.0, max(-1.0, x)) for x in values]
+        yaw = self._kin.yaw
         cy, sy = math.cos(yaw), math.sin(yaw)
-        vf, vl, vu = (self.cfg.max_speed * float(x) for x in a[:3])
+        vf, vl, vu = (self.cfg.max_speed * x for x in values[:3])
         v_cmd = (cy * vf - sy * vl, sy * vf + cy * vl, vu)
-        yaw_rate = self.cfg.max_yaw_rate * float(a[3])
+        yaw_rate = self.cfg.max_yaw_rate * values[3]
         collided = False
         c, body, copter, scene = self.client, self.copter.body_id, self.copter, self.scene
         for _ in range(self.n_substeps):
@@ -228,17 +239,21 @@ class FalterEnv(gym.Env):
             if touching:
                 collided = True
                 break
-        pos = self.copter.position()
-        if not self.world.contains(pos):
+        self._kin = kin = self.copter.kinematics()
+        pos = kin.position
+        xyz = pos.tolist()
+        if not self.world.contains(xyz):
             collided = True
-        self._path_length += float(np.linalg.norm(pos - self._trajectory[-1]))
+        dx, dy, dz = (pos - self._trajectory[-1]).tolist()
+        self._path_length += math.sqrt(dx * dx + dy * dy + dz * dz)
         self._trajectory.append(pos)
         self._steps += 1
-        remaining = self.route.remaining(pos[:2])
+        previous = self._remaining
+        self._locate(xyz)
         r = self.cfg.reward
-        reward = r.progress * (self._remaining - remaining) + r.time
-        self._remaining = remaining
-        success = (not collided) and float(np.hypot(*(pos[:2] - self.world.goal[:2]))) <= self.cfg.goal_radius
+        reward = r.progress * (previous - self._remaining) + r.time
+        gx, gy = self._goal_xy
+        success = (not collided) and float(np.hypot(xyz[0] - gx, xyz[1] - gy)) <= self.cfg.goal_radius
         if collided:
             reward += r.collision
         elif success:
@@ -260,14 +275,17 @@ class FalterEnv(gym.Env):
             self._build_world(world)
         self.world = world
         self.route = Route(world.route)
+        self._goal = tuple(world.goal.tolist())
+        self._goal_xy = self._goal[:2]
         self._sensor_rng = np.random.default_rng(int(self.np_random.integers(2**31)))
         self.copter.reset(tuple(world.start), world.start_yaw)
-        pos = self.copter.position()
+        self._kin = self.copter.kinematics()
+        pos = self._kin.position
         self._trajectory = [pos]
         self._path_length = 0.0
         self._steps = 0
         self._collided = self._success = False
-        self._remaining = self.route.remaining(pos[:2])
+        self._locate(pos)
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
@@ -279,43 +297,54 @@ class FalterEnv(gym.Env):
         if self.world is None or self.route is None:
             raise RuntimeError("call reset() before place()")
         self.copter.reset(tuple(float(v) for v in position), float(yaw))
-        pos = self.copter.position()
+        self._kin = self.copter.kinematics()
+        pos = self._kin.position
         self._trajectory = [pos]
-        self._remaining = self.route.remaining(pos[:2])
+        self._locate(pos)
         return self._observe()
 
+    def _locate(self, pos: np.ndarray | list[float]) -> None:
+        """Project the copter's position on the route once per step: the remaining route length
+        (reward) and the arc length the state's waypoint is looked ahead from."""
+        assert self.route is not None
+        s, d = self.route.project(pos[:2])
+        self._route_s = s
+        self._remaining = self.route.length - s + d  # == Route.remaining(pos)
+
     # ------------------------------------------------------------------ observation
-    def camera_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        """Kinect optical centre [m] and camera-to-world rotation (x forward, y left, z up)."""
-        rot = self.copter.rotation()
-        return self.copter.position() + rot @ np.asarray(self.vehicle.camera_offset), rot
+    def camera_pose(self, kin: Kinematics | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Kinect optical centre [m] and camera-to-world rotation (x forward, y left, z up), of the
+        copter's current pose or of ``kin``."""
+        if kin is None:
+            kin = self.copter.kinematics()
+        rot = kin.rotation
+        return kin.position + rot @ self._camera_offset, rot
 
     def _observe(self) -> dict[str, np.ndarray]:
-        origin, rot = self.camera_pose()
+        origin, rot = self.camera_pose(self._kin)
         self.sensor.capture(origin, rot, self._sensor_rng)
-        depth = encode_depth(self.sensor.depth(), self.cfg.sensor.min_depth, self.cfg.sensor.max_depth)
-        return {"depth": depth[None], "state": self._state()}
+        return {"depth": self.sensor.depth_u8()[None], "state": self._state()}
 
     def _state(self) -> np.ndarray:
         assert self.world is not None and self.route is not None
-        pos = self.copter.position()
-        yaw = self.copter.yaw()
+        kin = self._kin
+        px, py, pz = kin.position.tolist()  # Python floats: the same arithmetic as on numpy scalars, faster
+        yaw = kin.yaw
         cy, sy = math.cos(yaw), math.sin(yaw)
 
-        def to_yaw_frame(v: np.ndarray) -> list[float]:
-            return [cy * v[0] + sy * v[1], -sy * v[0] + cy * v[1], v[2]]
+        def to_yaw_frame(vx: float, vy: float, vz: float) -> list[float]:
+            return [cy * vx + sy * vy, -sy * vx + cy * vy, vz]
 
-        wp_xy = self.route.waypoint(pos[:2], self.cfg.route_lookahead)
-        wp = np.array([wp_xy[0], wp_xy[1], self.world.goal[2]]) - pos
-        goal = self.world.goal - pos
-        vel = self.copter.velocity_world()
-        w = self.copter.angular_velocity_body()
-        roll, pitch = self.copter.roll_pitch()
+        wx, wy = self.route.point_at(self._route_s + self.cfg.route_lookahead).tolist()  # Route.waypoint(pos)
+        gx, gy, gz = self._goal
         state = np.array(
-            to_yaw_frame(wp) + to_yaw_frame(goal) + to_yaw_frame(vel) + [w[2], pos[2], sy, cy, roll, pitch],
+            to_yaw_frame(wx - px, wy - py, gz - pz)
+            + to_yaw_frame(gx - px, gy - py, gz - pz)
+            + to_yaw_frame(*kin.velocity.tolist())
+            + [float(kin.angular_velocity_body[2]), pz, sy, cy, kin.roll, kin.pitch],
             dtype=np.float32,
         )
-        return np.clip(state, -_STATE_LIMITS, _STATE_LIMITS)
+        return np.clip(state, _STATE_LOW, _STATE_LIMITS, out=state)
 
     def _info(self) -> dict[str, Any]:
         assert self.world is not None and self.route is not None
@@ -326,8 +355,8 @@ class FalterEnv(gym.Env):
             "path_length": float(self._path_length),
             "shortest_path_length": float(self.world.shortest_path_length),
             "position": pos.copy(),
-            "yaw": float(self.copter.yaw()),
-            "velocity": self.copter.velocity_world(),
+            "yaw": float(self._kin.yaw),
+            "velocity": self._kin.velocity.copy(),
             "route_remaining": float(self._remaining),
             "progress": float(self.route.length - self._remaining),
             "world_seed": int(self._world_seed),
@@ -444,6 +473,8 @@ class FalterEnv(gym.Env):
             self.world = ep["world"]
             self._build_world(self.world)
             self.route = Route(self.world.route)
+            self._goal = tuple(self.world.goal.tolist())
+            self._goal_xy = self._goal[:2]
             self._world_seed = ep["world_seed"]
             self.copter.restore(ep["copter"])
             self._sensor_rng = np.random.default_rng()
@@ -452,4 +483,6 @@ class FalterEnv(gym.Env):
             self._path_length = ep["path_length"]
             self._steps = ep["steps"]
             self._collided, self._success = ep["collided"], ep["success"]
+            self._kin = self.copter.kinematics()
+            self._locate(self._kin.position)
             self._remaining = ep["remaining"]

@@ -1,10 +1,10 @@
 """Compiled 2D grid search for world generation: the same results as :func:`falter_gym.planning.astar`
-and :func:`falter_gym.planning.simplify_path`, ~50x faster.
+and :func:`falter_gym.planning.simplify_path`, 30-300x faster.
 
 ``planning`` keeps the readable pure-Python reference versions (numpy/opencv only, DESIGN.md); the env
 calls these on every ``reset()`` (feasibility A*, route A*, string pulling on a 0.1 m grid), where the
 Python versions cost ~30 ms. They are line-by-line ports and return *identical* cells (tested against the
-references in ``tests/test_gridsearch.py``), so a seed gives the same world as before:
+references in ``tests/test_env_speedups.py``), so a seed gives the same world as before:
 
 * A*: same neighbour order, same costs (``1`` and ``sqrt(2)`` per move, heuristic
   ``sqrt(dr^2 + dc^2)``, which equals Python's ``math.hypot`` for integer offsets), same no-corner-cutting
@@ -41,107 +41,124 @@ def _jit(fn):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _less(f, g, r, c, i, j):  # type: ignore[no-untyped-def]
-    """Heap entry i < entry j, lexicographically on (f, g, row, col) as Python compares tuples."""
+def _less(f, g, key, i, j):  # type: ignore[no-untyped-def]
+    """Heap entry i < entry j, lexicographically on (f, g, row, col) as Python compares the reference's
+    tuples; a flat cell index ``key = row * width + col`` orders (row, col) pairs the same way."""
     if f[i] != f[j]:
         return f[i] < f[j]
     if g[i] != g[j]:
         return g[i] < g[j]
-    if r[i] != r[j]:
-        return r[i] < r[j]
-    return c[i] < c[j]
+    return key[i] < key[j]
 
 
 @_jit
-def _swap(f, g, r, c, i, j):  # type: ignore[no-untyped-def]
+def _swap(f, g, key, i, j):  # type: ignore[no-untyped-def]
     f[i], f[j] = f[j], f[i]
     g[i], g[j] = g[j], g[i]
-    r[i], r[j] = r[j], r[i]
-    c[i], c[j] = c[j], c[i]
+    key[i], key[j] = key[j], key[i]
 
 
 @_jit
-def _nb_astar(occ, sr, sc, gr, gc, dr_, dc_):  # type: ignore[no-untyped-def]
-    """Cells ``(K, 2)`` of the A* path, or an empty array when the goal is unreachable."""
-    rows, cols = occ.shape
+def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed, hf, hg, hkey):  # type: ignore[no-untyped-def]
+    """A* on the grid padded by one blocked cell on every side (so that no neighbour needs a bounds
+    check: an off-grid neighbour is a blocked one, as the reference treats it). Cells are flat indices
+    into the padded grid of ``width`` columns; ``steps`` are the eight neighbour offsets in the
+    reference's order, orthogonal first, ``vert`` / ``horiz`` the offsets of the two cells a diagonal
+    move may not cut (``dr * width`` and ``dc``). Returns the flat cells of the path, or an empty array.
+
+    ``key = row * width + col`` orders cells as the reference's ``(row, col)`` tuples do, so heap
+    entries compare like its ``(f, g, row, col)``. ``g``, ``parent``, ``closed`` and the heap arrays
+    (``8 * cells + 1`` entries) are work buffers the caller keeps between calls.
+    """
     sqrt2 = np.sqrt(2.0)
-    g = np.full((rows, cols), np.inf)
-    parent = np.full((rows, cols, 2), -1, dtype=np.int64)
-    closed = np.zeros((rows, cols), dtype=np.bool_)
-    cap = 8 * rows * cols + 1  # every closed cell pushes each neighbour at most once
-    hf = np.empty(cap)
-    hg = np.empty(cap)
-    hr = np.empty(cap, dtype=np.int64)
-    hc = np.empty(cap, dtype=np.int64)
-    n = 0
-    g[sr, sc] = 0.0
+    g[:] = np.inf
+    parent[:] = -1
+    closed[:] = False
+    sr, sc = start // width, start % width
+    gr, gc = goal // width, goal % width
+    g[start] = 0.0
     hf[0] = np.sqrt(float((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc)))
     hg[0] = 0.0
-    hr[0] = sr
-    hc[0] = sc
+    hkey[0] = start
     n = 1
     while n > 0:
-        g_cur, r, c = hg[0], hr[0], hc[0]
+        g_cur, cur = hg[0], hkey[0]
         n -= 1
         if n > 0:  # pop: move the last entry to the root and sift it down
-            hf[0], hg[0], hr[0], hc[0] = hf[n], hg[n], hr[n], hc[n]
+            hf[0], hg[0], hkey[0] = hf[n], hg[n], hkey[n]
             i = 0
             while True:
                 left = 2 * i + 1
                 if left >= n:
                     break
                 best = left
-                if left + 1 < n and _less(hf, hg, hr, hc, left + 1, left):
+                if left + 1 < n and _less(hf, hg, hkey, left + 1, left):
                     best = left + 1
-                if _less(hf, hg, hr, hc, best, i):
-                    _swap(hf, hg, hr, hc, best, i)
+                if _less(hf, hg, hkey, best, i):
+                    _swap(hf, hg, hkey, best, i)
                     i = best
                 else:
                     break
-        if closed[r, c]:
+        if closed[cur]:
             continue
-        closed[r, c] = True
-        if r == gr and c == gc:
+        closed[cur] = True
+        if cur == goal:
             length = 1
-            pr, pc = r, c
-            while pr != sr or pc != sc:
-                pr, pc = parent[pr, pc, 0], parent[pr, pc, 1]
+            k = cur
+            while k != start:
+                k = parent[k]
                 length += 1
-            out = np.empty((length, 2), dtype=np.int64)
-            pr, pc = r, c
-            for k in range(length - 1, -1, -1):
-                out[k, 0] = pr
-                out[k, 1] = pc
-                if k > 0:
-                    pr, pc = parent[pr, pc, 0], parent[pr, pc, 1]
+            out = np.empty(length, dtype=np.int64)
+            k = cur
+            for m in range(length - 1, -1, -1):
+                out[m] = k
+                k = parent[k]
             return out
         for k in range(8):
-            dr, dc = dr_[k], dc_[k]
-            nr, nc = r + dr, c + dc
-            if nr < 0 or nr >= rows or nc < 0 or nc >= cols or occ[nr, nc] or closed[nr, nc]:
+            nxt = cur + steps[k]
+            if blocked[nxt] or closed[nxt]:
                 continue
-            if dr != 0 and dc != 0 and (occ[r + dr, c] or occ[r, c + dc]):
+            if k >= 4 and (blocked[cur + vert[k]] or blocked[cur + horiz[k]]):
                 continue
             g_new = g_cur + (sqrt2 if k >= 4 else 1.0)
-            if g_new < g[nr, nc]:
-                g[nr, nc] = g_new
-                parent[nr, nc, 0] = r
-                parent[nr, nc, 1] = c
-                # push and sift up
+            if g_new < g[nxt]:
+                g[nxt] = g_new
+                parent[nxt] = cur
+                nr, nc = nxt // width, nxt % width
                 j = n
                 hf[j] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
                 hg[j] = g_new
-                hr[j] = nr
-                hc[j] = nc
+                hkey[j] = nxt
                 n += 1
                 while j > 0:
                     p = (j - 1) // 2
-                    if _less(hf, hg, hr, hc, j, p):
-                        _swap(hf, hg, hr, hc, j, p)
+                    if _less(hf, hg, hkey, j, p):
+                        _swap(hf, hg, hkey, j, p)
                         j = p
                     else:
                         break
-    return np.empty((0, 2), dtype=np.int64)
+    return np.empty(0, dtype=np.int64)
+
+
+_WORK: dict[int, tuple[np.ndarray, ...]] = {}
+
+
+def _work_buffers(cells: int) -> tuple[np.ndarray, ...]:
+    """Per-grid-size work buffers of :func:`_nb_astar`, allocated once per process."""
+    buf = _WORK.get(cells)
+    if buf is None:
+        cap = 8 * cells + 1
+        buf = (
+            np.empty(cells),
+            np.empty(cells, dtype=np.int64),
+            np.empty(cells, dtype=np.bool_),
+            np.empty(cap),
+            np.empty(cap),
+            np.empty(cap, dtype=np.int64),
+        )
+        _WORK.clear()  # keep one grid size: worlds of one env share it
+        _WORK[cells] = buf
+    return buf
 
 
 @_jit
@@ -216,16 +233,28 @@ def astar(occupancy: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
     """Exactly :func:`falter_gym.planning.astar` (same cells), compiled."""
     if not HAVE_NUMBA:  # pragma: no cover
         return _astar_reference(occupancy, start, goal)
-    occ = np.ascontiguousarray(occupancy, dtype=bool)
+    occ = np.asarray(occupancy, dtype=bool)
     rows, cols = occ.shape
     sr, sc, gr, gc = int(start[0]), int(start[1]), int(goal[0]), int(goal[1])
     for r, c in ((sr, sc), (gr, gc)):
         if not (0 <= r < rows and 0 <= c < cols) or occ[r, c]:
             return None
-    cells = _nb_astar(occ, sr, sc, gr, gc, _DR, _DC)
+    width = cols + 2
+    blocked = np.ones((rows + 2, width), dtype=bool)
+    blocked[1:-1, 1:-1] = occ
+    cells = _nb_astar(
+        blocked.reshape(-1),
+        width,
+        (sr + 1) * width + sc + 1,
+        (gr + 1) * width + gc + 1,
+        _DR * width + _DC,
+        _DR * width,
+        _DC,
+        *_work_buffers(blocked.size),
+    )
     if len(cells) == 0:
         return None
-    return [(int(r), int(c)) for r, c in cells]
+    return list(zip((cells // width - 1).tolist(), (cells % width - 1).tolist()))
 
 
 def simplify_path(occupancy: np.ndarray, path: list[Cell]) -> list[Cell]:

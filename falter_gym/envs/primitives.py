@@ -67,7 +67,7 @@ class Primitives:
         if min(half_extents) <= 0.0:
             raise ValueError(f"box half_extents must be > 0, got {half_extents}")
         row = np.array([[*centre, *half_extents, yaw]], dtype=float)
-        self.boxes = np.vstack([self.boxes, row])
+        self.boxes = np.concatenate((self.boxes, row))
         self.box_kinds.append(Kind(kind))
         self.box_ids.append(obstacle_id)
 
@@ -83,16 +83,16 @@ class Primitives:
         if radius <= 0.0 or half_height <= 0.0:
             raise ValueError(f"cylinder radius and half_height must be > 0, got {radius}, {half_height}")
         row = np.array([[*centre, radius, half_height]], dtype=float)
-        self.cylinders = np.vstack([self.cylinders, row])
+        self.cylinders = np.concatenate((self.cylinders, row))
         self.cylinder_kinds.append(Kind(kind))
         self.cylinder_ids.append(obstacle_id)
 
     def extend(self, other: Primitives) -> None:
         """Append all primitives of ``other``."""
-        self.boxes = np.vstack([self.boxes, other.boxes])
+        self.boxes = np.concatenate((self.boxes, other.boxes))
         self.box_kinds += other.box_kinds
         self.box_ids += other.box_ids
-        self.cylinders = np.vstack([self.cylinders, other.cylinders])
+        self.cylinders = np.concatenate((self.cylinders, other.cylinders))
         self.cylinder_kinds += other.cylinder_kinds
         self.cylinder_ids += other.cylinder_ids
 

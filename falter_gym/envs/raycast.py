@@ -584,7 +584,12 @@ class RayCaster:
         return cls(primitives.boxes, primitives.cylinders, backend=backend)  # type: ignore[attr-defined]
 
     def depth(
-        self, origin: np.ndarray, rotation: np.ndarray, directions: np.ndarray, max_range: float = 7.0
+        self,
+        origin: np.ndarray,
+        rotation: np.ndarray,
+        directions: np.ndarray,
+        max_range: float = 7.0,
+        check: bool = True,
     ) -> np.ndarray:
         """Z-depth image [m] seen from ``origin`` along camera-frame ``directions``.
 
@@ -595,6 +600,8 @@ class RayCaster:
             directions: ``(H, W, 3)`` camera-frame beam directions with a positive forward (x) component,
                 e.g. :func:`beam_directions`; any length (with forward component 1, ``t`` is the z-depth).
             max_range: hits with a z-depth beyond this [m] count as no hit.
+            check: validate ``origin`` and ``rotation`` (finite, orthonormal); callers that build them
+                from a simulator's pose every frame (the env's sensor) may skip this.
 
         Returns:
             ``(H, W)`` float64: z-depth of the nearest hit with ``t > 0``; ``0.0`` for beams starting inside
@@ -610,9 +617,9 @@ class RayCaster:
         height, width = d.shape[:2]
         if height * width == 0:
             return np.zeros((height, width))
-        if not (np.all(np.isfinite(origin)) and np.all(np.isfinite(rot))):
+        if check and not (np.all(np.isfinite(origin)) and np.all(np.isfinite(rot))):
             raise ValueError("origin and rotation must be finite")
-        if np.abs(rot.T @ rot - np.eye(3)).max() > _ORTHO_TOL:
+        if check and np.abs(rot.T @ rot - np.eye(3)).max() > _ORTHO_TOL:
             raise ValueError("rotation must be orthonormal (a camera-to-world rotation matrix)")
         if self.backend == "numba":
             out = np.empty((height, width))

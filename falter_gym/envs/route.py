@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import bisect
+import math
+
 import numpy as np
 
 
@@ -19,23 +22,42 @@ class Route:
         self.seg_len = np.linalg.norm(self.seg, axis=1)
         self.cum = np.concatenate([[0.0], np.cumsum(self.seg_len)])
         self.length = float(self.cum[-1])
+        # The segments as Python floats for project(): a route has a handful of segments and is queried
+        # every step, where a loop over floats is several times faster than numpy (same arithmetic).
+        self._segments = tuple(
+            zip(
+                self.points[:-1, 0].tolist(),
+                self.points[:-1, 1].tolist(),
+                self.seg[:, 0].tolist(),
+                self.seg[:, 1].tolist(),
+                np.maximum(self.seg_len**2, 1e-12).tolist(),
+                self.cum[:-1].tolist(),
+                self.seg_len.tolist(),
+            )
+        )
+        self._cum = self.cum.tolist()
 
     def project(self, xy: np.ndarray) -> tuple[float, float]:
-        """Arc length [m] of the closest route point to ``xy`` and the distance [m] to it."""
-        rel = np.asarray(xy[:2], dtype=float) - self.points[:-1]
-        denom = np.maximum(self.seg_len**2, 1e-12)
-        t = np.clip(np.einsum("ij,ij->i", rel, self.seg) / denom, 0.0, 1.0)
-        closest = self.points[:-1] + t[:, None] * self.seg
-        dist = np.linalg.norm(closest - xy[:2], axis=1)
-        i = int(np.argmin(dist))
-        return float(self.cum[i] + t[i] * self.seg_len[i]), float(dist[i])
+        """Arc length [m] of the closest route point to ``xy`` and the distance [m] to it (the first
+        segment wins ties)."""
+        x, y = float(xy[0]), float(xy[1])
+        best_s, best_d = 0.0, math.inf
+        for px, py, sx, sy, l2, cum, length in self._segments:
+            t = ((x - px) * sx + (y - py) * sy) / l2
+            t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+            dx, dy = px + t * sx - x, py + t * sy - y
+            d = math.sqrt(dx * dx + dy * dy)
+            if d < best_d:
+                best_s, best_d = cum + t * length, d
+        return best_s, best_d
 
     def point_at(self, s: float) -> np.ndarray:
         """The route point at arc length ``s`` [m] (clamped to the ends)."""
         s = min(max(s, 0.0), self.length)
-        i = int(np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self.seg) - 1))
-        t = 0.0 if self.seg_len[i] < 1e-12 else (s - self.cum[i]) / self.seg_len[i]
-        return self.points[i] + t * self.seg[i]
+        i = min(max(bisect.bisect_right(self._cum, s) - 1, 0), len(self._segments) - 1)
+        px, py, sx, sy, _, cum, length = self._segments[i]
+        t = 0.0 if length < 1e-12 else (s - cum) / length
+        return np.array([px + t * sx, py + t * sy])
 
     def remaining(self, xy: np.ndarray) -> float:
         """Route length ahead of the projection of ``xy`` plus the distance to the route [m]."""

@@ -70,6 +70,31 @@ def add_noise(raw: np.ndarray, cfg: SensorConfig, rng: np.random.Generator) -> n
     return np.where(drop, 0.0, noisy)
 
 
+try:  # numba fuses clamping and encoding into one pass; without it the numpy functions above run
+    from numba import njit as _njit
+
+    @_njit(cache=True, nogil=True)
+    def _clamp_encode(raw, min_depth, max_depth, max_range):  # type: ignore[no-untyped-def]
+        """:func:`clamp_depth` and :func:`encode_depth` of a raw frame in one pass (same arithmetic)."""
+        depth = np.empty(raw.shape)
+        u8 = np.empty(raw.shape, dtype=np.uint8)
+        flat_raw, flat_d, flat_u = raw.reshape(-1), depth.reshape(-1), u8.reshape(-1)
+        for k in range(flat_raw.size):
+            z = flat_raw[k]
+            d = min(max(z, min_depth), max_depth) if z <= max_range else max_depth
+            flat_d[k] = d
+            flat_u[k] = np.uint8(
+                np.rint(255.0 * (min(max(d, min_depth), max_depth) - min_depth) / (max_depth - min_depth))
+            )
+        return depth, u8
+
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+
+    def _clamp_encode(raw, min_depth, max_depth, max_range):  # type: ignore[no-untyped-def]
+        depth = np.where(raw <= max_range, np.clip(raw, min_depth, max_depth), max_depth)
+        return depth, encode_depth(depth, min_depth, max_depth)
+
+
 def intrinsics(cfg: SensorConfig) -> tuple[float, float]:
     """``(tan(hfov/2), tan(vfov/2))`` of the camera."""
     return math.tan(math.radians(cfg.hfov_deg) / 2.0), math.tan(math.radians(cfg.vfov_deg) / 2.0)
@@ -141,7 +166,7 @@ class RayCastBackend:
     def depth(self, origin: np.ndarray, rotation: np.ndarray) -> np.ndarray:
         if self.caster is None:
             raise RuntimeError("RayCastBackend.set_world() must be called before depth()")
-        return self.caster.depth(origin, rotation, self.directions, self.cfg.max_range)
+        return self.caster.depth(origin, rotation, self.directions, self.cfg.max_range, check=False)
 
 
 class DepthSensor:
@@ -155,6 +180,7 @@ class DepthSensor:
         self.backend = backend
         self._raw = np.full((cfg.height, cfg.width), np.inf)
         self._depth = np.full((cfg.height, cfg.width), cfg.max_depth)
+        self._u8 = encode_depth(self._depth, cfg.min_depth, cfg.max_depth)
 
     def capture(self, origin: np.ndarray, rotation: np.ndarray, rng: np.random.Generator | None = None) -> None:
         """Render one frame from camera pose ``origin`` [m], ``rotation`` (camera-to-world)."""
@@ -162,7 +188,10 @@ class DepthSensor:
         if self.cfg.noise and rng is not None:
             raw = add_noise(raw, self.cfg, rng)
         self._raw = raw
-        self._depth = clamp_depth(raw, self.cfg)
+        c = self.cfg
+        self._depth, self._u8 = _clamp_encode(
+            np.ascontiguousarray(raw, dtype=np.float64), c.min_depth, c.max_depth, c.max_range
+        )
 
     def raw(self) -> np.ndarray:
         """Last unclamped z-depth [m], ``inf`` where nothing is within max_range."""
@@ -173,5 +202,5 @@ class DepthSensor:
         return self._depth
 
     def depth_u8(self) -> np.ndarray:
-        """Last frame encoded as uint8 ``(H, W)``."""
-        return encode_depth(self._depth, self.cfg.min_depth, self.cfg.max_depth)
+        """Last frame encoded as uint8 ``(H, W)`` (``encode_depth(depth())``; a new array every frame)."""
+        return self._u8

@@ -15,8 +15,8 @@ from functools import lru_cache
 import cv2
 import numpy as np
 
-from falter_gym.envs.primitives import Kind, Primitives
 from falter_gym.envs.gridsearch import astar, simplify_path
+from falter_gym.envs.primitives import Kind, Primitives
 from falter_gym.planning import path_length
 
 

@@ -33,15 +33,18 @@ class ObstacleMap:
             resolution,
             tuple(band_centres),
             band_half,
-            np.zeros((n, n), bool),
+            np.zeros((len(band_centres), n, n), bool),
         )
 
-    def mark_seen(self, xy: np.ndarray) -> None:
-        """Mark the cells of ``(N, 2)`` odometry points [m] as observed (free space the sensor looked through)."""
+    def mark_seen(self, xy: np.ndarray, band: int | None = None) -> None:
+        """Mark the cells of ``(N, 2)`` odometry points [m] as observed in ``band`` (all bands if None)."""
         assert self.seen is not None
         rc = self.to_cell(np.asarray(xy, float).reshape(-1, 2))
         ok = (rc >= 0).all(axis=1) & (rc < self.size).all(axis=1)
-        self.seen[rc[ok, 0], rc[ok, 1]] = True
+        if band is None:
+            self.seen[:, rc[ok, 0], rc[ok, 1]] = True
+        else:
+            self.seen[band, rc[ok, 0], rc[ok, 1]] = True
 
     @property
     def size(self) -> int:
@@ -84,7 +87,7 @@ class ObstacleMap:
         if r1 > r0 and c1 > c0:
             occ = self.counts[band, r0:r1, c0:c1] >= min_hits
             if unseen_blocks and self.seen is not None:
-                occ = occ | ~self.seen[r0:r1, c0:c1]
+                occ = occ | ~self.seen[band, r0:r1, c0:c1]
             out[r0 - lo[0] : r1 - lo[0], c0 - lo[1] : c1 - lo[1]] = occ
         return out, lo
 
