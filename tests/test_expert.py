@@ -20,6 +20,11 @@ PILLAR_CORRIDOR = "\n".join(
     + ["#" + "." * 28 + "#"] * 3
     + ["#" * 30]
 )
+#: The same corridor crossed wall to wall by an obstacle hanging from the ceiling down to 1.1 m.
+HANGING_BEAM = "\n".join(
+    ["#" * 30] + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3 + ["#.S" + "." * 10 + "HH" + "." * 12 + "G.#"]
+    + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3 + ["#" * 30]
+)
 
 
 def _actions(seed: int, n: int = 40) -> np.ndarray:
@@ -87,17 +92,29 @@ def test_flies_toward_a_free_route():
     env.close()
 
 
-def test_closed_loop_passes_a_pillar_in_a_corridor():
-    env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=PILLAR_CORRIDOR, map_cell_size=0.5)
+def _fly(map_text: str) -> tuple[dict, float]:
+    env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=map_text, map_cell_size=0.5)
     expert = FalterExpert.from_env(env)
     obs, info = env.reset(seed=0)
-    state, done = None, False
+    state, done, lowest = None, False, np.inf
     while not done:
         action, state = expert.predict(obs, state)
         obs, _, terminated, truncated, info = env.step(action)
+        lowest = min(lowest, float(info["position"][2]))
         done = terminated or truncated
-    assert info["is_success"] and not info["collision"]
     env.close()
+    return info, lowest
+
+
+def test_closed_loop_passes_a_pillar_in_a_corridor():
+    info, _ = _fly(PILLAR_CORRIDOR)
+    assert info["is_success"] and not info["collision"]
+
+
+def test_closed_loop_flies_under_a_hanging_beam():
+    info, lowest = _fly(HANGING_BEAM)
+    assert info["is_success"] and not info["collision"]
+    assert lowest < 1.1 - 0.125  # it went under the beam's lower edge (1.1 m), not around it
 
 
 def test_thesis_preset_and_bad_keys():

@@ -585,7 +585,11 @@ class FalterExpert:
         width = max(1, int(round(cam.copter_width / c.map_resolution)))
         cv2.line(corridor, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 1, thickness=width)
         corridor = corridor.astype(bool)
-        return bool((occ0 & corridor).any()) and not bool((occk & corridor).any())
+        blocked = occ0 & corridor
+        if not blocked.any() or (occk & corridor).any():
+            return False
+        unseen_k, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
+        return not bool((unseen_k & blocked).any())  # the gap at that height has been observed
 
     @staticmethod
     def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
