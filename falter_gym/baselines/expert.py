@@ -54,7 +54,7 @@ class ExpertConfig:
     map_resolution: float = param(0.1, "obstacle memory cell [m]", low=0.02, high=0.5)
     map_extent: float = param(64.0, "obstacle memory side length, centred on the start [m]", low=4.0)
     band_centres: tuple[float, ...] = param((1.5, 0.7, 2.3), "flight heights planned for, nominal first [m]", low=0.2)
-    band_half: float = param(0.33, "obstacle points within this height of a band block it [m]", low=0.05)
+    band_half: float = param(0.25, "obstacle points within this height of a band block it [m]", low=0.05)
     map_min_hits: int = param(2, "points per cell before it counts as occupied", low=1)
     map_window: float = param(3.5, "half side of the local planning window [m]", low=1.0)
     map_margin: float = param(0.15, "clearance beyond the guard radius in the map planner [m]", low=0.0)
@@ -65,6 +65,8 @@ class ExpertConfig:
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
+    map_turn_first_deg: float = param(35.0, "path bearing beyond which the copter mostly turns first [deg]",
+                                      low=5.0, high=180.0)
     height_tolerance: float = param(0.15, "height error beyond which horizontal motion waits [m]", low=0.02)
     band_switch_cost: float = param(1.5, "extra path cost of changing flight height [m]", low=0.0)
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
@@ -559,6 +561,8 @@ class FalterExpert:
         # Known-free space around the path: fly the path direction itself (sideways too), slower while the
         # camera does not yet look along it, and turn the camera toward it.
         speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
+        if abs(bearing) > math.radians(c.map_turn_first_deg):
+            speed *= 0.2  # turn the camera toward the path before moving along it
         speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, float(np.linalg.norm(d_xy)) * 1.5))
         horiz = d_xy / max(float(np.linalg.norm(d_xy)), 1e-6)
         up = c.vertical_gain * dz / cam.max_speed
