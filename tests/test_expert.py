@@ -22,8 +22,11 @@ PILLAR_CORRIDOR = "\n".join(
 )
 #: The same corridor crossed wall to wall by an obstacle hanging from the ceiling down to 1.1 m.
 HANGING_BEAM = "\n".join(
-    ["#" * 30] + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3 + ["#.S" + "." * 10 + "HH" + "." * 12 + "G.#"]
-    + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3 + ["#" * 30]
+    ["#" * 30]
+    + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3
+    + ["#.S" + "." * 10 + "HH" + "." * 12 + "G.#"]
+    + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3
+    + ["#" * 30]
 )
 
 

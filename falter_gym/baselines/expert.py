@@ -65,8 +65,9 @@ class ExpertConfig:
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
-    map_turn_first_deg: float = param(35.0, "path bearing beyond which the copter mostly turns first [deg]",
-                                      low=5.0, high=180.0)
+    map_turn_first_deg: float = param(
+        35.0, "path bearing beyond which the copter mostly turns first [deg]", low=5.0, high=180.0
+    )
     height_tolerance: float = param(0.15, "height error beyond which horizontal motion waits [m]", low=0.02)
     band_switch_cost: float = param(1.5, "extra path cost of changing flight height [m]", low=0.0)
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
@@ -195,6 +196,9 @@ class FalterExpert:
         self.scale = self.plan_wh[0] / 64.0  # Kalman variances are given at 64x48
         uu, vv = np.meshgrid(np.arange(camera.width), np.arange(camera.height))
         self.rays = pixel_to_camera(uu, vv, 1.0, camera.width, camera.height, camera.hfov_deg, camera.vfov_deg)
+        # The mapping planner works on at most ~64 beams across (the thesis's 3072-beam sensor, ch. 7.1).
+        self.map_stride = max(1, camera.width // 64)
+        self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
         self._memory: list[ExpertMemory] = []
 
     @classmethod
@@ -422,7 +426,7 @@ class FalterExpert:
         """Add this frame's obstacle pixels to the memory; returns them in the camera frame ``(N, 3)``."""
         cam = self.camera
         mask = binary > 0
-        pts = self.rays[mask] * depth[mask][:, None]
+        pts = self.map_rays[mask] * depth[mask][:, None]
         if len(pts) == 0:
             return pts
         off = np.asarray(cam.camera_offset, float)
@@ -443,7 +447,7 @@ class FalterExpert:
         cam, c = self.camera, self.cfg
         omap = memory.obstacles
         assert omap is not None
-        rays = self.rays[::2, ::2].reshape(-1, 3)
+        rays = self.map_rays[::2, ::2].reshape(-1, 3)
         reach = depth[::2, ::2].reshape(-1)
         hc = height + cam.camera_offset[2]
         steps = np.arange(0.0, cam.max_depth + 1e-9, c.map_resolution)
@@ -475,8 +479,11 @@ class FalterExpert:
         wp, goal, height = np.asarray(state[_WP], float), np.asarray(state[_GOAL], float), float(state[_HEIGHT])
         goal_dist = float(np.hypot(goal[0], goal[1]))
         p = self._localise(state, memory)
-        pts = self._map_points(depth, binary, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
-        self._mark_seen(depth, p, height, memory)
+        k = self.map_stride
+        pts = self._map_points(
+            depth[::k, ::k], binary[::k, ::k], p, height, memory, float(state[_ROLL]), float(state[_PITCH])
+        )
+        self._mark_seen(depth[::k, ::k], p, height, memory)
         omap = memory.obstacles
         assert omap is not None
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
@@ -576,8 +583,7 @@ class FalterExpert:
             extra={"clearance": clear, "band": memory.band},
         )
 
-    def _other_band_clears(self, omap: ObstacleMap, band: int, p: np.ndarray, target: np.ndarray,
-                           half: int) -> bool:
+    def _other_band_clears(self, omap: ObstacleMap, band: int, p: np.ndarray, target: np.ndarray, half: int) -> bool:
         """True if the straight corridor toward ``target`` is blocked at cruise height by something that the
         memory has seen is absent at ``band``'s height (a hanging or low obstacle, not a full-height one)."""
         c, cam = self.cfg, self.camera

@@ -1,0 +1,97 @@
+"""Planner speed: one FALTER expert frame (depth -> action), per preset and resolution, on one core.
+
+Frames are recorded from held-out Rooms-v0 episodes flown by the expert itself; every frame is then
+re-planned from a fresh copy of the expert's memory at that frame, so each preset times the same work.
+Printed beside the spiral search with a naive per-pixel rectangle check, measured in the same run.
+
+    python benchmarks/planner_speed.py [--frames 300] [--core 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import falter_gym  # noqa: F401
+from falter_gym.baselines import FalterExpert
+from falter_gym.baselines.expert import ExpertMemory
+from falter_gym.planning import binary_depth, find_safe_area, naive_find_safe_area
+from falter_gym.planning.safe_area import scaled_rect_wh
+
+
+def record(width: int, height: int, n_frames: int) -> list[tuple[dict, ExpertMemory]]:
+    """(observation, expert memory before it) pairs from expert-flown held-out episodes."""
+    env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
+    expert = FalterExpert.from_env(env)
+    out: list[tuple[dict, ExpertMemory]] = []
+    seed = 1_000_000
+    while len(out) < n_frames:
+        obs, _ = env.reset(seed=seed)
+        seed += 1
+        memory, done = ExpertMemory(), False
+        while not done and len(out) < n_frames:
+            out.append(({k: v.copy() for k, v in obs.items()}, copy.deepcopy(memory)))
+            result = expert.plan(obs["depth"], obs["state"], memory)
+            obs, _, terminated, truncated, _ = env.step(result.action)
+            done = terminated or truncated
+    env.close()
+    return out
+
+
+def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]]) -> list[float]:
+    times = []
+    for obs, memory in frames:
+        mem = copy.deepcopy(memory)
+        t0 = time.perf_counter()
+        expert.plan(obs["depth"], obs["state"], mem)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def summary(times: list[float]) -> str:
+    q = np.percentile(np.array(times) * 1e3, [25, 50, 75, 95])
+    return f"median {q[1]:7.3f} ms  IQR {q[0]:.3f}..{q[2]:.3f}  p95 {q[3]:.3f}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument("--core", type=int, default=0)
+    args = parser.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {args.core})
+    budget_ms = 1000.0 / 15.0
+    for width, height in ((64, 48), (640, 480)):
+        n = args.frames if width == 64 else max(20, args.frames // 10)
+        frames = record(width, height, n)
+        env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
+        print(f"\n{width}x{height}, {len(frames)} frames from held-out Rooms-v0 episodes")
+        for preset in ("default", "thesis"):
+            expert = FalterExpert.from_env(env, preset)
+            times = time_frames(expert, frames)
+            med = statistics.median(times) * 1e3
+            print(f"  expert[{preset:7s}] {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)")
+        rect = scaled_rect_wh((width, height))
+        binaries = [binary_depth(falter_gym.depth_to_metres(o["depth"][0])) for o, _ in frames[: min(len(frames), 60)]]
+        fast, naive = [], []
+        for b in binaries:
+            t0 = time.perf_counter()
+            find_safe_area(b, rect)
+            fast.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            naive_find_safe_area(b, rect)
+            naive.append(time.perf_counter() - t0)
+        ratio = statistics.median(naive) / statistics.median(fast)
+        print(f"  spiral search, integral image  {summary(fast)}")
+        print(f"  spiral search, per-pixel check {summary(naive)}  (naive / integral = {ratio:.1f}x)")
+        env.close()
+
+
+if __name__ == "__main__":
+    main()
