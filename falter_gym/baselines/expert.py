@@ -21,21 +21,21 @@ import numpy as np
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs.sensor import depth_to_metres
 from falter_gym.perception import remove_small_blobs
-from falter_gym.planning.obstacle_map import ObstacleMap, odometry_step, rotate_z
 from falter_gym.planning import (
     KalmanState,
     astar,
-    inflate,
-    line_of_sight,
-    simplify_path,
     binary_depth,
     camera_to_pixel,
     cubic_interpolate,
     filter_step,
     find_safe_area,
+    inflate,
+    line_of_sight,
     pixel_to_camera,
     plan_path_3d,
+    simplify_path,
 )
+from falter_gym.planning.obstacle_map import ObstacleMap, odometry_step, rotate_z
 
 # Indices of the env's state vector (falter_gym.envs.falter_env.STATE_FIELDS).
 _WP, _GOAL, _VEL, _HEIGHT, _YAW_SIN, _YAW_COS, _ROLL, _PITCH = slice(0, 3), slice(3, 6), slice(6, 9), 10, 11, 12, 13, 14
