@@ -4,13 +4,40 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
+import cv2
 import gymnasium as gym
 import numpy as np
 
 import falter_gym  # noqa: F401  (registers the environments)
+
+
+class VideoWriter:
+    """MP4 from RGB frames with OpenCV, written atomically (temporary file, then rename on close)."""
+
+    def __init__(self, path: str, fps: int) -> None:
+        if not path.endswith(".mp4"):
+            raise ValueError(f"--video {path!r}: only .mp4 is supported")
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
+        self.fps = fps
+        self.writer: cv2.VideoWriter | None = None
+
+    def add(self, frame: np.ndarray) -> None:
+        if self.writer is None:
+            h, w = frame.shape[:2]
+            self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
+        self.writer.write(np.ascontiguousarray(frame[..., ::-1]))
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.release()
+            os.replace(self.tmp, self.path)
 
 
 def route_follower_action(state: np.ndarray) -> np.ndarray:
@@ -60,8 +87,9 @@ SPLIT_SEEDS = {"train": 0, "test": 1_000_000}
 def cmd_expert(args: argparse.Namespace) -> int:
     from falter_gym.baselines import FalterExpert
 
-    env = gym.make(args.env, config=args.config)
+    env = gym.make(args.env, config=args.config, render_mode="rgb_array" if args.video else None)
     expert = FalterExpert.from_env(env, args.preset)
+    writer: VideoWriter | None = VideoWriter(args.video, fps=env.metadata["render_fps"]) if args.video else None
     first = SPLIT_SEEDS[args.split] + args.offset
     print(
         f"FALTER expert ({args.preset}) on {args.env} ({args.config}), {args.episodes} {args.split} episodes "
@@ -77,6 +105,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
             start = np.array([False])
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
+            if writer is not None and k == 0:
+                writer.add(env.render())
         s, p, ell = float(info["is_success"]), info["path_length"], info["shortest_path_length"]
         spl = s * ell / max(p, ell)
         rows.append((s, float(info["collision"]), float(truncated), p, ell, spl, info["progress"]))
@@ -89,6 +119,9 @@ def cmd_expert(args: argparse.Namespace) -> int:
         f"timeout {a[:, 2].mean():.3f}, path/shortest {np.mean(a[:, 3] / a[:, 4]):.2f}, SPL {a[:, 5].mean():.3f}, "
         f"route progress {a[:, 6].mean():.2f} m"
     )
+    if writer is not None:
+        writer.close()
+        print(f"video of episode {first}: {args.video}")
     env.close()
     return 0
 
@@ -109,6 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--episodes", type=int, default=10)
     ex.add_argument("--split", default="test", choices=sorted(SPLIT_SEEDS), help="train: seeds from 0, test: 10^6")
     ex.add_argument("--offset", type=int, default=0, help="skip this many seeds of the split")
+    ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.set_defaults(func=cmd_expert)
     return parser
 

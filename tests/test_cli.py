@@ -27,3 +27,16 @@ def test_expert_command_reports_spl(capsys):
 def test_unknown_env_id_is_rejected():
     with pytest.raises(SystemExit):
         build_parser().parse_args(["demo", "--env", "falter_gym/Nope-v0"])
+
+
+def test_expert_command_saves_a_video(tmp_path, capsys):
+    import cv2
+
+    out = tmp_path / "videos" / "expert.mp4"
+    assert main(["expert", "--episodes", "1", "--config", "easy", "--video", str(out)]) == 0
+    cap = cv2.VideoCapture(str(out))
+    n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    ok, frame = cap.read()
+    cap.release()
+    assert ok and frame.shape[2] == 3 and n > 5
+    assert not list(out.parent.glob(".*tmp*"))  # the temporary file was renamed away
