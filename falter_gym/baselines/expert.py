@@ -69,7 +69,6 @@ class ExpertConfig:
         35.0, "path bearing beyond which the copter mostly turns first [deg]", low=5.0, high=180.0
     )
     height_tolerance: float = param(0.15, "height error beyond which horizontal motion waits [m]", low=0.02)
-    band_switch_cost: float = param(1.5, "extra path cost of changing flight height [m]", low=0.0)
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
     base_image_wh: tuple[int, int] = param((640, 480), "image size base_rect_wh refers to [px]", low=1)
     rect_margin: float = param(1.3, "rectangle scale factor beyond the copter's size (1 = thesis)", low=0.5, high=3.0)
