@@ -109,7 +109,18 @@ def cmd_expert(args: argparse.Namespace) -> int:
                 writer.add(env.render())
         s, p, ell = float(info["is_success"]), info["path_length"], info["shortest_path_length"]
         spl = s * ell / max(p, ell)
-        rows.append((s, float(info["collision"]), float(truncated), p, ell, spl, info["progress"]))
+        rows.append(
+            (
+                s,
+                float(info["collision"]),
+                float(truncated),
+                p,
+                ell,
+                spl,
+                info["progress"],
+                info["progress"] / max(info["progress"] + info["route_remaining"], 1e-9),
+            )
+        )
         print(
             f"{first + k:>8} {bool(s)!s:>7} {info['collision']!s:>9} {truncated!s:>7} {p:>8.2f} {ell:>12.2f} {spl:>5.2f}"
         )
@@ -117,7 +128,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
     print(
         f"mean over {len(a)}: success {a[:, 0].mean():.3f}, collision {a[:, 1].mean():.3f}, "
         f"timeout {a[:, 2].mean():.3f}, path/shortest {np.mean(a[:, 3] / a[:, 4]):.2f}, SPL {a[:, 5].mean():.3f}, "
-        f"route progress {a[:, 6].mean():.2f} m"
+        f"route progress {a[:, 6].mean():.2f} m ({100 * a[:, 7].mean():.0f} % of the route flown before the end"
+        f" or the first collision)"
     )
     if writer is not None:
         writer.close()
