@@ -505,6 +505,7 @@ class FalterExpert:
             targets.insert(0, p + ahead / dist * c.plan_ahead)
         # Prefer a band in which the target itself is reachable; else the nominal band's partial path
         # (up to the free cell nearest the target).
+        views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] = {}  # per band, this frame
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
             for k in order if (require or not self.cfg.prefer_reachable_band) else [0]:
                 if k and k != memory.band and not self._other_band_clears(omap, k, p, targets[0], half):
@@ -527,6 +528,7 @@ class FalterExpert:
                             memory.side,
                             require,
                             memory.yaw,
+                            views,
                         )
                         if path_xy is not None:
                             memory.margin = margin
@@ -609,6 +611,25 @@ class FalterExpert:
         cross = float(line[0] * leg[1] - line[1] * leg[0]) / max(float(np.linalg.norm(line)), 1e-6)
         return 0 if abs(cross) < 0.15 else (1 if cross > 0 else -1)
 
+    def _band_view(
+        self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, yaw: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """One band's window around ``p``: occupied cells, the window's corner cell, and the cells that
+        block only because they were never observed (None when ``known_space_only`` is off). Unobserved
+        cells ahead inside the camera's view cone do not block: that occluded space will be seen on the
+        way, and the current-frame tube check guards it."""
+        c, cam = self.cfg, self.camera
+        occ, lo = omap.window(band, p, half, c.map_min_hits)
+        if not c.known_space_only or omap.seen is None:
+            return occ, lo, None
+        unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
+        rr, cc = np.mgrid[0 : occ.shape[0], 0 : occ.shape[1]]
+        ctr = omap.to_cell(p) - lo
+        dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
+        rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
+        cone = (rel < math.radians(cam.hfov_deg / 2.0)) & (np.hypot(dx, dy) < cam.max_depth + 0.5)
+        return occ, lo, unseen & ~cone
+
     def _band_path(
         self,
         omap: ObstacleMap,
@@ -621,24 +642,22 @@ class FalterExpert:
         side: int = 0,
         require_goal: bool = False,
         yaw: float = 0.0,
+        views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] | None = None,
     ) -> np.ndarray | None:
         """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
 
         A still collision-free ``previous`` path is kept (from its next vertex on), so that the detour
         does not flip sides between frames."""
         c, cam = self.cfg, self.camera
-        occ, lo = omap.window(band, p, half, c.map_min_hits)
+        view = views.get(band) if views is not None else None
+        if view is None:
+            view = self._band_view(omap, band, p, half, yaw)
+            if views is not None:
+                views[band] = view
+        occ, lo, hidden = view
         grid = inflate(occ, radius)
-        if c.known_space_only and omap.seen is not None:
-            # Unobserved cells block, except ahead inside the camera's view cone (occluded space the
-            # camera will see on the way; the current-frame tube check guards it).
-            unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
-            rr, cc = np.mgrid[0 : grid.shape[0], 0 : grid.shape[1]]
-            ctr = omap.to_cell(p) - lo
-            dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
-            rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
-            cone = (rel < math.radians(self.camera.hfov_deg / 2.0)) & (np.hypot(dx, dy) < self.camera.max_depth + 0.5)
-            grid |= unseen & ~cone
+        if hidden is not None:
+            grid |= hidden
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
         if grid[start]:
             grid = inflate(occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out with less margin
