@@ -273,11 +273,12 @@ class FalterExpert:
         return float(u), float(v2)
 
     def plan(self, depth_u8: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
-        """One planner frame: ``depth_u8`` (1, H, W) or (H, W) uint8, ``state`` (11,) -> action in [-1, 1]^4."""
+        """One planner frame: ``depth_u8`` (1, H, W) or (H, W) uint8, ``state`` (15,) -> action in [-1, 1]^4."""
         c, cam = self.cfg, self.camera
-        depth = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
+        metres = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
+        depth = metres  # at the planning resolution below
         if self.plan_wh != (cam.width, cam.height):
-            depth = cv2.resize(depth, self.plan_wh, interpolation=cv2.INTER_NEAREST)
+            depth = cv2.resize(metres, self.plan_wh, interpolation=cv2.INTER_NEAREST)
         wp, goal, height = state[_WP], state[_GOAL], float(state[_HEIGHT])
         wp_bearing = math.atan2(float(wp[1]), float(wp[0]))
         goal_dist = float(np.hypot(goal[0], goal[1]))
@@ -298,11 +299,10 @@ class FalterExpert:
                     )
 
         if c.planner == "mapping":
-            return self._plan_mapping(depth_u8, state, memory)
+            return self._plan_mapping(metres, state, memory)
         turn_limit = math.radians(c.turn_in_place_deg)
-        raw = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
-        points = self.rays * raw[..., None]
-        points = points[raw < cam.max_depth - 1e-3]
+        points = self.rays * metres[..., None]
+        points = points[metres < cam.max_depth - 1e-3]
         wp_dist = float(np.linalg.norm(wp))
         if wp_dist > 1e-3 and abs(wp_bearing) < math.radians(cam.hfov_deg / 2.0):
             route_clear = self.tube_clearance(points, np.asarray(wp, float), wp_dist + c.route_tube_extra)
@@ -470,9 +470,9 @@ class FalterExpert:
         disc = p + np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
         omap.mark_seen(disc)
 
-    def _plan_mapping(self, depth_u8: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
+    def _plan_mapping(self, depth: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
+        """The mapping planner's frame; ``depth`` (H, W) clamped metres at the camera resolution."""
         c, cam = self.cfg, self.camera
-        depth = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
         min_area = int(round(c.min_blob_area * depth.size))
         binary = remove_small_blobs(binary_depth(depth, far_m=cam.max_depth, near_m=cam.min_depth), min_area)
         wp, goal, height = np.asarray(state[_WP], float), np.asarray(state[_GOAL], float), float(state[_HEIGHT])
