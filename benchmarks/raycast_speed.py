@@ -29,6 +29,7 @@ import numpy as np
 import pybullet as p
 
 from falter_gym.envs.raycast import HAVE_NUMBA, RayCaster, beam_directions
+from falter_gym.envs.sensor import SensorConfig, TinyRendererBackend
 
 MAX_RANGE = 7.0  # [m]
 NEAR = 0.05  # [m] TinyRenderer near plane
@@ -105,27 +106,10 @@ def ray_test_depth(cid: int, origin: np.ndarray, rot: np.ndarray, dirs: np.ndarr
     return (np.array(fractions) * MAX_RANGE).reshape(dirs.shape[:2])
 
 
-def tiny_renderer_depth(cid: int, origin: np.ndarray, rot: np.ndarray, width: int, height: int) -> np.ndarray:
-    """z-depth (H,W) [m] from TinyRenderer's depth buffer, Kinect frustum, ``inf`` beyond MAX_RANGE."""
-    view = p.computeViewMatrix(origin.tolist(), (origin + rot[:, 0]).tolist(), rot[:, 2].tolist())
-    ty, tz = NEAR * np.tan(np.radians(HFOV) / 2), NEAR * np.tan(np.radians(VFOV) / 2)
-    # TinyRenderer samples pixel corners; shifting the frustum by half a pixel samples the centres, as
-    # beam_directions does (measured: then within 1e-4 m of the raycast on a slanted wall).
-    sx, sy = ty / width, tz / height
-    proj = p.computeProjectionMatrix(-ty + sx, ty + sx, -tz + sy, tz + sy, NEAR, MAX_RANGE)
-    _, _, _, buf, _ = p.getCameraImage(
-        width,
-        height,
-        view,
-        proj,
-        shadow=0,
-        renderer=p.ER_TINY_RENDERER,
-        flags=p.ER_NO_SEGMENTATION_MASK,
-        physicsClientId=cid,
-    )
-    b = np.asarray(buf, dtype=np.float64).reshape(height, width)
-    z = MAX_RANGE * NEAR / (MAX_RANGE - (MAX_RANGE - NEAR) * b)
-    return np.where(b >= 1.0, np.inf, z)
+def tiny_renderer(cid: int, width: int, height: int) -> TinyRendererBackend:
+    """The env's TinyRenderer depth backend (Kinect frustum, pixel centres, ``inf`` beyond MAX_RANGE)."""
+    cfg = SensorConfig(width=width, height=height, hfov_deg=HFOV, vfov_deg=VFOV, max_range=MAX_RANGE, near_plane=NEAR)
+    return TinyRendererBackend(cid, cfg)
 
 
 def summarise(times: list[float]) -> tuple[float, float, float]:
@@ -156,7 +140,7 @@ def main() -> None:
             name: (lambda o, r, rc=rc, d=dirs: rc.depth(o, r, d, MAX_RANGE)) for name, rc in casters.items()
         }
         methods["rayTestBatch"] = lambda o, r, d=dirs: ray_test_depth(cid, o, r, d)
-        methods["TinyRenderer"] = lambda o, r, w=width, h=height: tiny_renderer_depth(cid, o, r, w, h)
+        methods["TinyRenderer"] = tiny_renderer(cid, width, height).depth
         times: dict[str, list[float]] = {name: [] for name in methods}
         agree: dict[str, list[float]] = {name: [] for name in methods}
         for k in range(n_frames + 1):
