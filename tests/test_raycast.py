@@ -447,6 +447,25 @@ def bullet_depth(cid: int, origin: np.ndarray, rot: np.ndarray, dirs: np.ndarray
     return (fraction * MAX_RANGE).reshape(dirs.shape[:2])  # forward component 1: t is the z-depth
 
 
+def _ours_and_bullet(seed: int, backend: str, meshes: bool) -> tuple[np.ndarray, ...]:
+    """A random room and camera pose: (boxes, cylinders, origin, rotation, directions, our depth, Bullet's
+    rayTestBatch depth) at 64x48, Bullet's scene built from exact meshes or native shapes."""
+    pytest.importorskip("pybullet")
+    import pybullet as p
+
+    rng = np.random.default_rng(seed)
+    boxes, cyls = random_room(rng)
+    rc = RayCaster(boxes, cyls, backend=backend)
+    origin, rot = random_pose(rng, rc)
+    dirs = beam_directions(64, 48)
+    cid = bullet_scene(boxes, cyls, meshes=meshes)
+    try:
+        ref = bullet_depth(cid, origin, rot, dirs)
+    finally:
+        p.disconnect(cid)
+    return boxes, cyls, origin, rot, dirs, rc.depth(origin, rot, dirs), ref
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_random_rooms_match_pybullet_meshes_within_1e4(backend: str, seed: int) -> None:
     """rayTestBatch on exact triangle meshes: every pixel within 1e-4 m, or a proven false Bullet hit.
@@ -457,20 +476,7 @@ def test_random_rooms_match_pybullet_meshes_within_1e4(backend: str, seed: int) 
     Bullet is nearer than us; they are at most 0.2 % of the pixels (measured over 40 rooms, seeds 200-239:
     0-3 of 3072 per room, every one of them such a false hit).
     """
-    pytest.importorskip("pybullet")
-    import pybullet as p
-
-    rng = np.random.default_rng(200 + seed)
-    boxes, cyls = random_room(rng)
-    rc = RayCaster(boxes, cyls, backend=backend)
-    origin, rot = random_pose(rng, rc)
-    dirs = beam_directions(64, 48)
-    cid = bullet_scene(boxes, cyls, meshes=True)
-    try:
-        ref = bullet_depth(cid, origin, rot, dirs)
-    finally:
-        p.disconnect(cid)
-    ours = rc.depth(origin, rot, dirs)
+    boxes, cyls, origin, rot, dirs, ours, ref = _ours_and_bullet(200 + seed, backend, meshes=True)
     err = depth_error(ours, ref)
     bad = np.flatnonzero(err.reshape(-1) > 1e-4)
     if bad.size:
@@ -494,20 +500,7 @@ def test_random_rooms_match_pybullet_native_shapes(backend: str, seed: int) -> N
     300-339): >= 87.3 % of the pixels within 1e-4 m, >= 97.5 % within 1e-3 m, hit/no-hit disagreements
     <= 0.13 %, Bullet's hit points within [-1.9e-4, +1.0e-3] m of the exact surfaces.
     """
-    pytest.importorskip("pybullet")
-    import pybullet as p
-
-    rng = np.random.default_rng(300 + seed)
-    boxes, cyls = random_room(rng)
-    rc = RayCaster(boxes, cyls, backend=backend)
-    origin, rot = random_pose(rng, rc)
-    dirs = beam_directions(64, 48)
-    cid = bullet_scene(boxes, cyls, meshes=False)
-    try:
-        ref = bullet_depth(cid, origin, rot, dirs)
-    finally:
-        p.disconnect(cid)
-    ours = rc.depth(origin, rot, dirs)
+    boxes, cyls, origin, rot, dirs, ours, ref = _ours_and_bullet(300 + seed, backend, meshes=False)
     err = depth_error(ours, ref)
     hit = np.isfinite(ref).reshape(-1)
     d = dirs.reshape(-1, 3)[hit] / dirs.reshape(-1, 3)[hit, :1]
