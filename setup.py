@@ -30,6 +30,11 @@ setup(
         "pyyaml>=6",
         # The exact ray-cast depth backend compiles with numba (cache=True): 10x faster than numpy.
         "numba>=0.60",
+        # falter train / compare: SB3's TensorBoard logging and progress bar, matplotlib report plots.
+        "tensorboard>=2.14",
+        "tqdm>=4.60",
+        "rich>=13",
+        "matplotlib>=3.7",
     ],
     extras_require={
         "dev": ["pytest>=8", "ruff>=0.6", "scipy>=1.10"],  # scipy: Dijkstra reference in the A* tests

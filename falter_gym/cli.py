@@ -4,40 +4,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 
-import cv2
 import gymnasium as gym
 import numpy as np
 
 import falter_gym  # noqa: F401  (registers the environments)
-
-
-class VideoWriter:
-    """MP4 from RGB frames with OpenCV, written atomically (temporary file, then rename on close)."""
-
-    def __init__(self, path: str, fps: int) -> None:
-        if not path.endswith(".mp4"):
-            raise ValueError(f"--video {path!r}: only .mp4 is supported")
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = self.path.with_name(f".{self.path.stem}.tmp.mp4")
-        self.fps = fps
-        self.writer: cv2.VideoWriter | None = None
-
-    def add(self, frame: np.ndarray) -> None:
-        if self.writer is None:
-            h, w = frame.shape[:2]
-            self.writer = cv2.VideoWriter(str(self.tmp), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (w, h))
-        self.writer.write(np.ascontiguousarray(frame[..., ::-1]))
-
-    def close(self) -> None:
-        if self.writer is not None:
-            self.writer.release()
-            os.replace(self.tmp, self.path)
+from falter_gym.agents import cli as agents_cli
+from falter_gym.video import VideoWriter
 
 
 def route_follower_action(state: np.ndarray) -> np.ndarray:
@@ -156,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--offset", type=int, default=0, help="skip this many seeds of the split")
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.set_defaults(func=cmd_expert)
+    agents_cli.add_parsers(sub)
     return parser
 
 

@@ -1,0 +1,16 @@
+# Behaviour cloning of the FALTER expert (default preset) on Rooms-v0 training worlds.
+name: bc
+method: bc
+env:
+  id: falter_gym/Rooms-v0
+  config: default
+expert: default
+seed: 0
+policy:
+  features_dim: 128
+  net_arch: [64, 64]
+expert_episodes: 40
+epochs: 15
+batch_size: 256
+learning_rate: 0.0003
+validation_episodes: 4

@@ -1,0 +1,20 @@
+# DAgger from the FALTER expert: round 0 is BC on expert episodes, then rounds on the learner's states.
+name: dagger
+method: dagger
+env:
+  id: falter_gym/Rooms-v0
+  config: default
+expert: default
+seed: 0
+policy:
+  features_dim: 128
+  net_arch: [64, 64]
+expert_episodes: 20
+rounds: 4
+episodes_per_round: 10
+beta0: 0.5
+beta_decay: 0.5
+epochs: 8
+batch_size: 256
+learning_rate: 0.0003
+validation_episodes: 4

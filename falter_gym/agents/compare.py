@@ -1,0 +1,253 @@
+"""``falter compare``: several policies on the *same* held-out episodes; writes ``results.json``, a
+Markdown table (``results.md``), plots (``bars.png``, ``trajectories.png``, ``learning_curves.png``) and
+one video per policy, into ``<out_dir>/<name>/``."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from falter_gym.agents.config import CompareConfig  # noqa: E402
+from falter_gym.agents.envs import make_env  # noqa: E402
+from falter_gym.agents.evaluation import evaluate, record_video, split_seeds  # noqa: E402
+from falter_gym.agents.metrics import METRICS, EpisodeResult, summarise  # noqa: E402
+from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
+
+#: Columns of the Markdown table: metric and the format of its mean and CI.
+TABLE_COLUMNS = (
+    "success",
+    "collision",
+    "timeout",
+    "spl",
+    "soft_spl",
+    "path_length",
+    "time_to_goal",
+    "mean_speed",
+    "min_clearance",
+)
+_PLOT_METRICS = ("success", "spl", "collision")
+
+
+def training_info(policy: str) -> dict[str, Any] | None:
+    """The ``train_summary.json`` beside a model file (training wall time, timesteps), if any."""
+    if not policy.endswith(".zip"):
+        return None
+    path = Path(policy).with_name("train_summary.json")
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def _fmt(stat: dict[str, float]) -> str:
+    m, lo, hi = stat["mean"], stat["ci_low"], stat["ci_high"]
+    if m is None or (isinstance(m, float) and math.isnan(m)):
+        return "–"
+    if lo is None or math.isnan(lo):
+        return f"{m:.2f}"
+    return f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def markdown_table(report: dict[str, Any]) -> str:
+    """The comparison table: every metric's mean [95 % CI] per policy, and its training wall time."""
+    header = ["policy", *TABLE_COLUMNS, "train wall [min]"]
+    units = {m: f" [{u}]" if u else "" for m, u in METRICS.items()}
+    lines = [
+        "| " + " | ".join([header[0]] + [m + units[m] for m in TABLE_COLUMNS] + [header[-1]]) + " |",
+        "|" + "---|" * len(header),
+    ]
+    for name, entry in report["policies"].items():
+        s = entry["summary"]
+        train = entry.get("training")
+        wall = "–"
+        if train:
+            wall = f"{(train.get('wall_time_s', 0.0) + train.get('init_wall_time_s', 0.0)) / 60:.1f}"
+        lines.append("| " + " | ".join([name] + [_fmt(s[m]) for m in TABLE_COLUMNS] + [wall]) + " |")
+    n = report["episodes"]
+    lines.append("")
+    lines.append(
+        f"{n} {report['split']} episodes of {report['env']['id']} ({report['env']['config']}), seeds "
+        f"{report['seeds'][0]}–{report['seeds'][-1]}, the same for every policy; mean [95 % bootstrap CI]. "
+        "time_to_goal over successful episodes; train wall time includes the imitation a model started from."
+    )
+    return "\n".join(lines) + "\n"
+
+
+def plot_bars(report: dict[str, Any], path: Path) -> None:
+    names = list(report["policies"])
+    fig, axes = plt.subplots(1, len(_PLOT_METRICS), figsize=(4 * len(_PLOT_METRICS), 3.6))
+    for ax, metric in zip(axes, _PLOT_METRICS):
+        stats = [report["policies"][n]["summary"][metric] for n in names]
+        means = np.array([s["mean"] for s in stats], dtype=float)
+        lo = np.array([s["ci_low"] for s in stats], dtype=float)
+        hi = np.array([s["ci_high"] for s in stats], dtype=float)
+        ax.bar(names, means, yerr=[np.nan_to_num(means - lo), np.nan_to_num(hi - means)], capsize=4, color="#6a8caf")
+        ax.set_title(f"{metric} (95 % CI)")
+        ax.set_ylim(0, 1)
+        ax.tick_params(axis="x", rotation=30)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_trajectories(env_spec: Any, results: dict[str, list[EpisodeResult]], seeds: list[int], path: Path) -> None:
+    """Top-down view of the first episodes: floor map, clutter, route, and every policy's trajectory."""
+    env = make_env(env_spec)
+    cols = min(len(seeds), 2)
+    rows = math.ceil(len(seeds) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(7 * cols, 4.5 * rows), squeeze=False)
+    try:
+        for ax, seed in zip(axes.ravel(), seeds):
+            env.reset(seed=seed)
+            world = env.unwrapped.world
+            fm = world.floor_map
+            img = np.full(fm.occupancy.shape + (3,), 1.0)
+            img[world.occupancy.occupancy] = (0.8, 0.65, 0.5)
+            img[fm.occupancy] = (0.2, 0.2, 0.2)
+            rows_, cols_ = fm.shape
+            extent = (
+                fm.origin[0],
+                fm.origin[0] + cols_ * fm.resolution,
+                fm.origin[1],
+                fm.origin[1] + rows_ * fm.resolution,
+            )
+            ax.imshow(img, origin="lower", extent=extent, interpolation="nearest")
+            ax.plot(world.route[:, 0], world.route[:, 1], "--", color="#3a3", lw=1, label="route")
+            for name, res in results.items():
+                r = next(x for x in res if x.seed == seed)
+                end = "goal" if r.success else ("collision" if r.collision else "timeout")
+                ax.plot(r.trajectory[:, 0], r.trajectory[:, 1], lw=1.5, label=f"{name} ({end})")
+            ax.plot(*world.start[:2], "bo")
+            ax.plot(*world.goal[:2], "g*", ms=12)
+            ax.set_title(f"seed {seed}")
+            ax.set_aspect("equal")
+            ax.legend(fontsize=7, loc="best")
+        for ax in axes.ravel()[len(seeds) :]:
+            ax.axis("off")
+    finally:
+        env.close()
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def training_curve(folder: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(env steps, rollout/ep_rew_mean)`` from SB3's ``progress*.csv`` files of a run (a resumed run
+    keeps each earlier part as ``progress.<k>.csv``)."""
+    xs, ys = [], []
+    for path in sorted(folder.glob("progress*.csv")):
+        with path.open(newline="") as fh:
+            for row in csv.DictReader(fh):
+                x, y = row.get("time/total_timesteps"), row.get("rollout/ep_rew_mean")
+                if x and y:
+                    xs.append(float(x))
+                    ys.append(float(y))
+    if not xs:
+        return None
+    order = np.argsort(xs, kind="stable")
+    return np.asarray(xs)[order], np.asarray(ys)[order]
+
+
+def plot_learning_curves(runs: list[str], path: Path) -> bool:
+    """Held-out success rate and training return against env steps (SB3 runs), and the held-out
+    action error per round (imitation runs). Returns False when no run has logs."""
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
+    drawn = False
+    for run in runs:
+        folder = Path(run)
+        label = folder.name
+        evals = folder / "evaluations.npz"
+        if evals.is_file():
+            with np.load(evals) as d:
+                if "successes" in d:
+                    axes[0].plot(d["timesteps"], d["successes"].mean(axis=1), marker="o", label=label)
+                    drawn = True
+        curve = training_curve(folder)
+        if curve is not None:
+            axes[1].plot(*curve, label=label)
+            drawn = True
+        log = folder / "imitation_log.json"
+        if log.is_file():
+            rounds = json.loads(log.read_text())
+            axes[2].plot([r["round"] for r in rounds], [r["val_error"] for r in rounds], marker="o", label=label)
+            drawn = True
+    axes[0].set(title="held-out success rate", xlabel="env steps")
+    axes[1].set(title="training episode return", xlabel="env steps")
+    axes[2].set(title="imitation: held-out action MSE", xlabel="DAgger round (0 = BC)")
+    for ax in axes:
+        if ax.lines:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    if drawn:
+        _save(fig, path)
+    plt.close(fig)
+    return drawn
+
+
+def _save(fig: Any, path: Path) -> None:
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110, metadata={"Software": None})
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def compare(cfg: CompareConfig) -> Path:
+    """Evaluate every policy of ``cfg`` on the same seeds and write the report; returns its folder."""
+    out = Path(cfg.out_dir) / cfg.name
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = split_seeds(cfg.split, cfg.episodes, cfg.offset)
+    report: dict[str, Any] = {
+        "config": to_dict(cfg),
+        "env": to_dict(cfg.env),
+        "split": cfg.split,
+        "episodes": len(seeds),
+        "seeds": seeds,
+        "policies": {},
+    }
+    results: dict[str, list[EpisodeResult]] = {}
+    for entry in cfg.policies:
+        t0 = time.perf_counter()
+        res = evaluate(entry.policy, cfg.env, seeds, workers=cfg.workers, policy_seed=cfg.seed)
+        results[entry.name] = res
+        report["policies"][entry.name] = {
+            "policy": entry.policy,
+            "summary": summarise(res, samples=cfg.bootstrap_samples, seed=cfg.seed),
+            "training": training_info(entry.policy),
+            "eval_wall_time_s": time.perf_counter() - t0,
+            "episodes": [{k: v for k, v in r.to_json().items() if k != "trajectory"} for r in res],
+        }
+        s = report["policies"][entry.name]["summary"]
+        print(
+            f"{entry.name:>16}: success {s['success']['mean']:.2f}, collision {s['collision']['mean']:.2f}, "
+            f"SPL {s['spl']['mean']:.2f} ({len(res)} episodes, {time.perf_counter() - t0:.0f} s)",
+            flush=True,
+        )
+    atomic_write_text(out / "results.json", json.dumps(_json_safe(report), indent=1))
+    atomic_write_text(out / "results.md", markdown_table(report))
+    plot_bars(report, out / "bars.png")
+    if cfg.trajectory_episodes:
+        plot_trajectories(cfg.env, results, seeds[: cfg.trajectory_episodes], out / "trajectories.png")
+    if cfg.training_runs:
+        plot_learning_curves(list(cfg.training_runs), out / "learning_curves.png")
+    if cfg.videos:
+        for entry in cfg.policies:
+            record_video(entry.policy, cfg.env, seeds[0], str(out / "videos" / f"{entry.name}.mp4"), cfg.seed)
+    return out
+
+
+def _json_safe(x: Any) -> Any:
+    """NaN and infinities become null (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, np.generic):
+        return _json_safe(x.item())
+    return x

@@ -1,0 +1,182 @@
+"""Typed configs of training, imitation and comparison runs (``configs/agents/*.yaml``,
+``configs/compare/*.yaml``), with ``key=value`` overrides from the command line."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+
+from falter_gym import ENV_IDS
+from falter_gym.config import ConfigError, build, load_yaml, merge, nested, param, resolve_preset
+
+ALGOS = ("ppo", "sac", "td3")
+VEC_ENVS = ("subproc", "dummy")
+IMITATION_METHODS = ("bc", "dagger")
+SPLITS = ("train", "test")
+#: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
+SPLIT_FIRST_SEED = {"train": 0, "test": 1_000_000}
+SPLIT_SIZE = 1_000_000
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """Which environment a run uses."""
+
+    id: str = param("falter_gym/Rooms-v0", "registered env id", choices=tuple(ENV_IDS))
+    config: str = param("default", "env preset (configs/env: easy, default, hard) or YAML path")
+    overrides: dict = param({}, "EnvConfig fields overriding the preset (nested mappings)")
+
+
+@dataclass(frozen=True)
+class PolicyNet:
+    """The SB3 ``MultiInputPolicy``: NatureCNN on the uint8 depth image, an MLP on the state vector."""
+
+    features_dim: int = param(256, "NatureCNN output features", low=8, high=2048)
+    net_arch: tuple[int, ...] = param((64, 64), "hidden layers of the policy and value heads", low=1)
+
+
+@dataclass(frozen=True)
+class PPOParams:
+    """PPO hyper-parameters (SB3 names and meaning)."""
+
+    learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
+    n_steps: int = param(512, "rollout steps per env per update", low=2)
+    batch_size: int = param(128, "minibatch size", low=2)
+    n_epochs: int = param(4, "passes over each rollout", low=1)
+    gamma: float = param(0.99, "discount", low=0.0, high=1.0)
+    gae_lambda: float = param(0.95, "GAE lambda", low=0.0, high=1.0)
+    clip_range: float = param(0.2, "PPO clip range", low=0.0)
+    ent_coef: float = param(0.0, "entropy bonus", low=0.0)
+    vf_coef: float = param(0.5, "value loss weight", low=0.0)
+    max_grad_norm: float = param(0.5, "gradient clipping norm", low=0.0)
+    log_std_init: float = param(-0.5, "initial log standard deviation of the Gaussian actions")
+
+
+@dataclass(frozen=True)
+class OffPolicyParams:
+    """SAC / TD3 hyper-parameters (SB3 names and meaning)."""
+
+    learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
+    buffer_size: int = param(50_000, "replay buffer transitions (each holds two depth images)", low=100)
+    learning_starts: int = param(1000, "random steps before learning", low=0)
+    batch_size: int = param(128, "minibatch size", low=2)
+    tau: float = param(0.005, "target network Polyak factor", low=0.0, high=1.0)
+    gamma: float = param(0.99, "discount", low=0.0, high=1.0)
+    train_freq: int = param(1, "env steps between updates", low=1)
+    gradient_steps: int = param(1, "gradient steps per update", low=1)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A ``falter train`` run: the algorithm, its env, budget, evaluation and outputs."""
+
+    name: str = param("ppo", "run name: the output goes to <runs_dir>/<name>/")
+    runs_dir: str = param("runs", "parent folder of run folders")
+    algo: str = param("ppo", "SB3 algorithm", choices=ALGOS)
+    env: EnvSpec = nested(EnvSpec, "training and evaluation environment")
+    n_envs: int = param(2, "parallel training envs", low=1, high=64)
+    vec_env: str = param("subproc", "VecEnv class for training", choices=VEC_ENVS)
+    total_timesteps: int = param(200_000, "env steps to train for (all envs together)", low=1)
+    seed: int = param(0, "seed of the networks and of the training worlds", low=0, high=9)
+    normalize_state: bool = param(True, "VecNormalize on the state key (never the depth image)")
+    policy: PolicyNet = nested(PolicyNet, "network architecture")
+    ppo: PPOParams = nested(PPOParams, "PPO hyper-parameters (algo ppo)")
+    off_policy: OffPolicyParams = nested(OffPolicyParams, "SAC/TD3 hyper-parameters (algo sac, td3)")
+    eval_freq: int = param(20_000, "env steps (all envs together) between evaluations (0 = none)", low=0)
+    n_eval_episodes: int = param(10, "held-out episodes per evaluation (the same worlds every time)", low=1)
+    checkpoint_freq: int = param(50_000, "env steps (all envs together) between checkpoints (0 = none)", low=0)
+    init_from: str | None = param(None, "SB3 model .zip whose weights initialise the policy (e.g. DAgger)")
+    progress_bar: bool = param(True, "show SB3's progress bar")
+    device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
+
+    def __post_init__(self) -> None:
+        if self.algo != "ppo" and self.init_from is not None:
+            raise ValueError(f"init_from works with algo ppo only (got algo {self.algo!r})")
+
+
+@dataclass(frozen=True)
+class ImitateConfig:
+    """A ``falter imitate`` run: behaviour cloning or DAgger from the FALTER expert."""
+
+    name: str = param("bc", "run name: the output goes to <runs_dir>/<name>/")
+    runs_dir: str = param("runs", "parent folder of run folders")
+    method: str = param(
+        "bc", "bc: expert episodes only; dagger: plus rounds on the learner's states", choices=IMITATION_METHODS
+    )
+    env: EnvSpec = nested(EnvSpec, "environment")
+    expert: str = param("default", "expert preset (configs/expert) or YAML path")
+    seed: int = param(0, "seed of the network, the training worlds and the mixing", low=0, high=9)
+    policy: PolicyNet = nested(PolicyNet, "network architecture (as for falter train, so PPO can fine-tune it)")
+    ppo: PPOParams = nested(PPOParams, "PPO parameters of the saved model (used when it is fine-tuned)")
+    expert_episodes: int = param(20, "expert episodes collected on training worlds (round 0)", low=1)
+    dataset: str | None = param(None, "reuse this expert dataset (.npz) instead of collecting round 0")
+    rounds: int = param(4, "DAgger rounds after round 0 (method dagger)", low=0)
+    episodes_per_round: int = param(10, "learner-driven episodes per DAgger round", low=1)
+    beta0: float = param(0.5, "probability of the expert acting in DAgger round 1", low=0.0, high=1.0)
+    beta_decay: float = param(0.5, "beta of round r is beta0 * beta_decay^(r-1)", low=0.0, high=1.0)
+    epochs: int = param(10, "passes over the aggregated dataset after each round", low=1)
+    batch_size: int = param(256, "minibatch size", low=2)
+    learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
+    ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)
+    validation_episodes: int = param(3, "held-out expert episodes for the action error", low=0)
+    max_episode_steps: int = param(1500, "cap on the steps of one collected episode", low=1)
+    device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
+
+
+@dataclass(frozen=True)
+class PolicyEntry:
+    """One policy in a comparison."""
+
+    name: str = param("expert", "row label")
+    policy: str = param("expert", "expert, expert:<preset>, random, or a path to an SB3 model .zip")
+
+
+@dataclass(frozen=True)
+class CompareConfig:
+    """A ``falter compare`` run: policies on the same held-out episodes, reports and plots."""
+
+    name: str = param("compare", "output folder name under out_dir")
+    out_dir: str = param("runs", "parent folder of the report")
+    env: EnvSpec = nested(EnvSpec, "environment")
+    split: str = param("test", "seed split of the episodes", choices=SPLITS)
+    episodes: int = param(20, "episodes per policy", low=1)
+    offset: int = param(0, "skip this many seeds of the split", low=0)
+    policies: tuple[PolicyEntry, ...] = param(
+        (PolicyEntry("expert", "expert"), PolicyEntry("random", "random")), "policies to compare"
+    )
+    training_runs: tuple[str, ...] = param((), "run folders whose learning curves are plotted")
+    workers: int = param(2, "evaluation processes", low=1, high=64)
+    videos: bool = param(True, "save the first episode of every policy as an MP4")
+    trajectory_episodes: int = param(4, "episodes drawn top-down with every policy's trajectory", low=0)
+    bootstrap_samples: int = param(2000, "bootstrap resamples of the confidence intervals", low=100)
+    seed: int = param(0, "seed of the random policy and of the bootstrap", low=0)
+
+    def __post_init__(self) -> None:
+        names = [p.name for p in self.policies]
+        if len(set(names)) != len(names) or not names:
+            raise ValueError(f"policies need distinct names, got {names}")
+
+
+def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """``["ppo.n_steps=256", "env.config=easy"]`` -> nested mapping; values parsed as YAML scalars."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"override {item!r} must look like key=value (e.g. total_timesteps=1000)")
+        node = out
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = yaml.safe_load(raw)
+    return out
+
+
+def load_run_config(cls: type, name_or_path: str, group: str, overrides: Sequence[str] | Mapping[str, Any] = ()) -> Any:
+    """A preset of ``configs/<group>/`` or YAML path, merged with overrides, validated as ``cls``."""
+    data = load_yaml(resolve_preset(name_or_path, group))
+    extra = parse_overrides(overrides) if not isinstance(overrides, Mapping) else dict(overrides)
+    return build(cls, merge(data, extra))

@@ -1,0 +1,68 @@
+"""Environments for training and evaluation: seed-split discipline (DESIGN.md) and SB3 VecEnvs."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, EnvSpec
+
+
+class SplitSeeds(gym.Wrapper):
+    """Every ``reset()`` without a seed takes the next seed of an arithmetic sequence inside one split.
+
+    Reset ``k`` uses ``first + k * stride`` (wrapping inside the split's 10^6 seeds), so training envs
+    only ever see training worlds and evaluation envs only held-out ones. With ``cycle`` the sequence
+    restarts after ``cycle`` resets, and :meth:`restart` starts it again (the same evaluation worlds
+    every time). An explicit ``reset(seed=s)`` is passed through unchanged.
+    """
+
+    def __init__(self, env: gym.Env, split: str, first: int, stride: int = 1, cycle: int | None = None) -> None:
+        super().__init__(env)
+        if split not in SPLIT_FIRST_SEED:
+            raise ValueError(f"split {split!r}: allowed values: {', '.join(SPLIT_FIRST_SEED)}")
+        self.base, self.first, self.stride, self.cycle = SPLIT_FIRST_SEED[split], first, stride, cycle
+        self.count = 0
+
+    def next_seed(self) -> int:
+        k = self.count % self.cycle if self.cycle else self.count
+        return self.base + (self.first + k * self.stride) % SPLIT_SIZE
+
+    def restart(self) -> None:
+        self.count = 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        if seed is None:
+            seed = self.next_seed()
+            self.count += 1
+        return self.env.reset(seed=seed, options=options)
+
+
+def make_env(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
+    """``gym.make`` of the spec's id, preset and overrides."""
+    return gym.make(spec.id, render_mode=render_mode, config=spec.config, **dict(spec.overrides))
+
+
+def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None) -> Any:
+    def init() -> gym.Env:
+        # The "module:id" form imports falter_gym (and so registers its envs) inside subprocess workers.
+        env = gym.make(f"falter_gym:{spec.id}", config=spec.config, **dict(spec.overrides))
+        return SplitSeeds(Monitor(env), split, first, stride, cycle)
+
+    return init
+
+
+def make_vec_env(
+    spec: EnvSpec, n_envs: int, split: str, first: int, vec_env: str = "dummy", cycle: int | None = None
+) -> VecEnv:
+    """``n_envs`` Monitor-wrapped envs; env ``i`` resets through seeds ``first + i, first + i + n_envs, ...``
+    of ``split``."""
+    fns = [_factory(spec, split, first + i, n_envs, cycle) for i in range(n_envs)]
+    if vec_env == "subproc" and n_envs > 1:
+        return SubprocVecEnv(fns, start_method="forkserver")
+    if vec_env not in ("subproc", "dummy"):
+        raise ValueError(f"vec_env {vec_env!r}: allowed values: subproc, dummy")
+    return DummyVecEnv(fns)

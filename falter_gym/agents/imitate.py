@@ -1,0 +1,319 @@
+"""``falter imitate``: behaviour cloning and DAgger from the FALTER expert, written on the SB3 policy
+(the ``imitation`` library pins gymnasium 0.29 / SB3 2.2 and cannot be installed beside SB3 2.x here).
+
+- **BC**: maximum likelihood of the expert's actions under the PPO policy's Gaussian, on expert episodes
+  from training worlds (saved as a reusable dataset ``.npz``).
+- **DAgger** (Ross et al. 2011): after round 0 (BC), each round flies episodes where the expert acts
+  with probability beta_r = beta0 * beta_decay^(r-1) and the learner otherwise; every visited state is
+  labelled with the expert's action and added to the dataset; the policy is retrained on the aggregate.
+
+The result is an SB3 PPO model (``model.zip`` + ``model_vecnormalize.pkl``) that ``falter evaluate``
+scores and ``falter train`` fine-tunes (``init_from``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
+from falter_gym.agents.envs import make_env
+from falter_gym.agents.evaluation import map_seed_chunks
+from falter_gym.agents.policies import SB3Policy
+from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
+from falter_gym.config import atomic_write_text, save_yaml
+
+DATASET_KEYS = ("depth", "state", "action", "episode")
+#: Seeds of the imitation's own held-out validation episodes (inside the test split, after the
+#: evaluation seeds that reports use).
+VALIDATION_OFFSET = 900_000
+#: Seed offsets, inside one run seed's block of training worlds, of round 0 and each DAgger round.
+ROUND_STRIDE = 10_000
+
+
+@dataclass
+class Dataset:
+    """Expert-labelled observations: ``depth (N, 1, H, W) uint8``, ``state (N, S) float32``,
+    ``action (N, 4) float32`` (the expert's), ``episode (N,) int64`` (the episode's seed)."""
+
+    depth: np.ndarray
+    state: np.ndarray
+    action: np.ndarray
+    episode: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.action)
+
+    def concat(self, other: Dataset) -> Dataset:
+        return Dataset(*(np.concatenate([getattr(self, k), getattr(other, k)]) for k in DATASET_KEYS))
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Compressed ``.npz``, written atomically."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz")
+        os.close(fd)
+        try:
+            np.savez_compressed(tmp, **{k: getattr(self, k) for k in DATASET_KEYS})
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Dataset:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"dataset {path} does not exist")
+        try:
+            with np.load(path) as data:
+                missing = [k for k in DATASET_KEYS if k not in data]
+                if missing:
+                    raise ValueError(f"dataset {path} lacks {missing}; expected keys {', '.join(DATASET_KEYS)}")
+                out = cls(*(data[k] for k in DATASET_KEYS))
+        except ValueError:
+            raise
+        except Exception as err:  # noqa: BLE001
+            raise ValueError(f"dataset {path} is not a readable .npz ({type(err).__name__}: {err})") from err
+        n = len(out.action)
+        if any(len(getattr(out, k)) != n for k in DATASET_KEYS) or out.action.ndim != 2:
+            raise ValueError(f"dataset {path}: arrays of unequal length or a malformed action array")
+        return out
+
+    @classmethod
+    def empty(cls, depth_shape: tuple[int, ...], state_dim: int) -> Dataset:
+        return cls(
+            np.zeros((0, *depth_shape), np.uint8),
+            np.zeros((0, state_dim), np.float32),
+            np.zeros((0, 4), np.float32),
+            np.zeros((0,), np.int64),
+        )
+
+
+def collect(
+    env_spec: Any,
+    expert_preset: str,
+    learner_path: str | None,
+    beta: float,
+    max_steps: int,
+    mix_seed: int,
+    seeds: list[int],
+) -> tuple[Dataset, list[dict[str, float]]]:
+    """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
+    (``learner_path``, an SB3 zip); every observation is labelled with the expert's action."""
+    from falter_gym.baselines import FalterExpert
+
+    torch.set_num_threads(1)
+    env = make_env(env_spec)
+    try:
+        expert = FalterExpert.from_env(env, expert_preset)
+        learner = SB3Policy.load(learner_path, env) if learner_path is not None and beta < 1.0 else None
+        parts: list[Dataset] = []
+        stats = []
+        for seed in seeds:
+            rng = np.random.default_rng([mix_seed, seed])
+            obs, _ = env.reset(seed=seed)
+            depth, state, action = [], [], []
+            memory, lstate, start = None, None, np.array([True])
+            done, steps, info = False, 0, {}
+            while not done and steps < max_steps:
+                label, memory = expert.predict(obs, memory, start)
+                label = np.clip(np.asarray(label, np.float32), -1.0, 1.0)
+                act = label
+                if learner is not None and rng.random() >= beta:
+                    act, lstate = learner.predict(obs, lstate, start, deterministic=True)
+                start = np.array([False])
+                depth.append(obs["depth"])
+                state.append(obs["state"])
+                action.append(label)
+                obs, _, terminated, truncated, info = env.step(np.asarray(act, np.float32))
+                done = terminated or truncated
+                steps += 1
+            parts.append(
+                Dataset(
+                    np.stack(depth),
+                    np.stack(state).astype(np.float32),
+                    np.stack(action),
+                    np.full(steps, seed, np.int64),
+                )
+            )
+            stats.append({"seed": seed, "steps": steps, "success": float(info.get("is_success", False))})
+        data = parts[0]
+        for p in parts[1:]:
+            data = data.concat(p)
+        return data, stats
+    finally:
+        env.close()
+
+
+def collect_parallel(
+    cfg: ImitateConfig, seeds: list[int], beta: float, learner_path: str | None, workers: int
+) -> tuple[Dataset, list[dict[str, float]]]:
+    parts = map_seed_chunks(
+        collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed
+    )
+    data, stats = parts[0]
+    for d, s in parts[1:]:
+        data = data.concat(d)
+        stats = stats + s
+    return data, stats
+
+
+def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device) -> dict:
+    state = data.state[idx]
+    if norm is not None:
+        state = norm.normalize_obs({"state": state})["state"]
+    return {
+        "depth": torch.as_tensor(data.depth[idx], device=device),
+        "state": torch.as_tensor(np.asarray(state, np.float32), device=device),
+    }
+
+
+def bc_fit(
+    model: BaseAlgorithm,
+    norm: VecNormalize | None,
+    data: Dataset,
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    ent_weight: float,
+    rng: np.random.Generator,
+) -> list[float]:
+    """Maximise the policy's log-likelihood of the expert actions (plus an entropy bonus); returns the
+    mean loss of every epoch."""
+    policy = model.policy
+    policy.set_training_mode(True)
+    optimizer = torch.optim.Adam(policy.parameters(), lr=learning_rate)
+    losses = []
+    for _ in range(epochs):
+        order = rng.permutation(len(data))
+        total, batches = 0.0, 0
+        for start in range(0, len(order), batch_size):
+            idx = order[start : start + batch_size]
+            obs = _obs_tensors(data, idx, norm, policy.device)
+            actions = torch.as_tensor(data.action[idx], device=policy.device)
+            _, log_prob, entropy = policy.evaluate_actions(obs, actions)
+            loss = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
+            optimizer.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+            optimizer.step()
+            total += float(loss.detach())
+            batches += 1
+        losses.append(total / max(batches, 1))
+    policy.set_training_mode(False)
+    return losses
+
+
+def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024) -> float:
+    """Mean squared error between the policy's deterministic actions (clipped to [-1, 1]) and the
+    expert's, over ``data``."""
+    if len(data) == 0:
+        return float("nan")
+    policy = model.policy
+    policy.set_training_mode(False)
+    errs = []
+    with torch.no_grad():
+        for start in range(0, len(data), batch):
+            idx = np.arange(start, min(start + batch, len(data)))
+            act = policy._predict(_obs_tensors(data, idx, norm, policy.device), deterministic=True).cpu().numpy()
+            errs.append(((np.clip(act, -1.0, 1.0) - data.action[idx]) ** 2).sum())
+    return float(np.sum(errs) / data.action.size)
+
+
+def train_config_of(cfg: ImitateConfig) -> TrainConfig:
+    """The PPO config whose networks the imitation model has (so ``init_from`` fits exactly)."""
+    return TrainConfig(
+        name=cfg.name, runs_dir=cfg.runs_dir, algo="ppo", env=cfg.env, n_envs=1, vec_env="dummy",
+        seed=cfg.seed, policy=cfg.policy, ppo=cfg.ppo, device=cfg.device,
+    )  # fmt: skip
+
+
+def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
+    """Run BC or DAgger per ``cfg``; returns the saved model's path."""
+    out = Path(cfg.runs_dir) / cfg.name
+    if (out / "model.zip").exists():
+        raise FileExistsError(f"{out} already holds a model; pick another name=")
+    out.mkdir(parents=True, exist_ok=True)
+    save_yaml(cfg, out / "config.yaml")
+    rng = np.random.default_rng(cfg.seed)
+    torch.manual_seed(cfg.seed)
+    wall0 = time.perf_counter()
+
+    venv = VecNormalize(
+        DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], norm_reward=True, training=False
+    )
+    model = build_model(train_config_of(cfg), venv)
+    norm = venv
+    base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
+
+    val_seeds = list(
+        range(
+            SPLIT_FIRST_SEED["test"] + VALIDATION_OFFSET,
+            SPLIT_FIRST_SEED["test"] + VALIDATION_OFFSET + cfg.validation_episodes,
+        )
+    )
+    validation, _ = collect_parallel(cfg, val_seeds, 1.0, None, workers) if val_seeds else (None, [])
+
+    if cfg.dataset is not None:
+        data = Dataset.load(cfg.dataset)
+        stats: list[dict[str, float]] = []
+    else:
+        data, stats = collect_parallel(cfg, list(range(base, base + cfg.expert_episodes)), 1.0, None, workers)
+    data.save(out / "dataset_round0.npz")
+    norm.obs_rms["state"].update(data.state.astype(np.float64))
+    log = [
+        {
+            "round": 0,
+            "beta": 1.0,
+            "samples": len(data),
+            "episodes": stats,
+            "untrained_val_error": action_error(model, norm, validation) if validation is not None else None,
+        }
+    ]
+    losses = bc_fit(model, norm, data, cfg.epochs, cfg.batch_size, cfg.learning_rate, cfg.ent_weight, rng)
+    log[0].update(loss=losses, val_error=action_error(model, norm, validation) if validation is not None else None)
+
+    rounds = cfg.rounds if cfg.method == "dagger" else 0
+    for r in range(1, rounds + 1):
+        beta = cfg.beta0 * cfg.beta_decay ** (r - 1)
+        learner = out / f".learner_round{r}.zip"
+        save_model(model, learner)
+        save_normalizer(norm, learner.with_name(f"{learner.stem}_vecnormalize.pkl"))
+        first = base + r * ROUND_STRIDE
+        new, stats = collect_parallel(
+            cfg, list(range(first, first + cfg.episodes_per_round)), beta, str(learner), workers
+        )
+        learner.unlink()
+        learner.with_name(f"{learner.stem}_vecnormalize.pkl").unlink()
+        data = data.concat(new)
+        norm.obs_rms["state"].update(new.state.astype(np.float64))
+        losses = bc_fit(model, norm, data, cfg.epochs, cfg.batch_size, cfg.learning_rate, cfg.ent_weight, rng)
+        log.append(
+            {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
+             "val_error": action_error(model, norm, validation) if validation is not None else None}
+        )  # fmt: skip
+
+    data.save(out / "dataset.npz")
+    save_normalizer(norm, out / "model_vecnormalize.pkl")
+    save_model(model, out / "model.zip")
+    venv.close()
+    wall = time.perf_counter() - wall0
+    atomic_write_text(out / "imitation_log.json", json.dumps(log, indent=2))
+    atomic_write_text(
+        out / "train_summary.json",
+        json.dumps(
+            {"algo": cfg.method, "timesteps": int(len(data)), "wall_time_s": wall, "workers": workers}, indent=2
+        ),
+    )
+    return out / "model.zip"

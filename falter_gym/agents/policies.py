@@ -1,0 +1,160 @@
+"""Every policy that can be evaluated, behind SB3's ``predict(obs, state, episode_start, deterministic)``:
+the FALTER expert, a uniform random policy, and SB3 models saved by ``falter train`` / ``falter imitate``
+(with the ``VecNormalize`` statistics of their ``state`` key saved beside them)."""
+
+from __future__ import annotations
+
+import pickle
+import zipfile
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3 import PPO, SAC, TD3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.common.vec_env import VecNormalize
+
+ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
+#: Policy-class modules of the SB3 algorithms ``falter`` trains (PPO's lives in ``common.policies``).
+_POLICY_MODULES = {
+    "stable_baselines3.common.policies": "ppo",
+    "stable_baselines3.sac.policies": "sac",
+    "stable_baselines3.td3.policies": "td3",
+}
+
+
+class ModelFileError(ValueError):
+    """A model file that does not exist, is not an SB3 zip, or does not fit the environment."""
+
+
+class Policy(Protocol):
+    """What the evaluator needs: SB3's ``predict``."""
+
+    def predict(
+        self,
+        observation: dict[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]: ...
+
+
+class RandomPolicy:
+    """Uniform random actions in the action box; :meth:`seed` makes an episode reproducible."""
+
+    def __init__(self, action_space: gym.spaces.Box, seed: int = 0) -> None:
+        self.action_space = action_space
+        self.rng = np.random.default_rng(seed)
+
+    def seed(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def predict(
+        self,
+        observation: dict[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        batch = np.asarray(observation["state"]).shape[:-1]
+        low, high = self.action_space.low, self.action_space.high
+        return self.rng.uniform(low, high, size=batch + low.shape).astype(np.float32), None
+
+
+def vecnormalize_path(model_path: str | Path) -> Path:
+    """Where the ``state`` statistics of a model are saved: ``<stem>_vecnormalize.pkl`` beside it,
+    or SB3 CheckpointCallback's ``<prefix>_vecnormalize_<N>_steps.pkl`` for ``<prefix>_<N>_steps.zip``."""
+    path = Path(model_path)
+    stem = path.stem
+    if stem.endswith("_steps"):
+        prefix, _, rest = stem.rpartition("_")[0].rpartition("_")
+        return path.with_name(f"{prefix}_vecnormalize_{rest}_steps.pkl")
+    return path.with_name(f"{stem}_vecnormalize.pkl")
+
+
+def load_normalizer(path: str | Path) -> VecNormalize | None:
+    """The pickled ``VecNormalize`` of a model (without its venv), or ``None`` if there is none."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        with path.open("rb") as fh:
+            norm = pickle.load(fh)
+    except Exception as err:  # noqa: BLE001  (any unpickling failure means a broken file)
+        raise ModelFileError(f"{path}: not a readable VecNormalize pickle ({type(err).__name__}: {err})") from err
+    if not isinstance(norm, VecNormalize):
+        raise ModelFileError(f"{path}: expected a pickled VecNormalize, got {type(norm).__name__}")
+    norm.training = False
+    return norm
+
+
+def detect_algo(path: str | Path) -> str:
+    """``ppo``, ``sac`` or ``td3`` from an SB3 model zip; :class:`ModelFileError` for anything else."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelFileError(f"model file {path} does not exist")
+    if not zipfile.is_zipfile(path):
+        raise ModelFileError(f"{path} is not an SB3 model (.zip written by model.save); got another file type")
+    try:
+        data, _, _ = load_from_zip_file(path, device="cpu", load_data=True, print_system_info=False)
+    except Exception as err:  # noqa: BLE001
+        raise ModelFileError(f"{path}: unreadable SB3 model zip ({type(err).__name__}: {err})") from err
+    if not data or "policy_class" not in data:
+        raise ModelFileError(f"{path}: a zip file, but not an SB3 model (no 'data' entry with a policy class)")
+    module = getattr(data["policy_class"], "__module__", "")
+    if module not in _POLICY_MODULES:
+        raise ModelFileError(
+            f"{path}: policy class {module}.{getattr(data['policy_class'], '__name__', '?')} is not one of "
+            f"falter's algorithms ({', '.join(ALGO_CLASSES)})"
+        )
+    return _POLICY_MODULES[module]
+
+
+class SB3Policy:
+    """An SB3 model plus the ``VecNormalize`` statistics of its ``state`` key, applied before ``predict``."""
+
+    def __init__(self, model: BaseAlgorithm, normalizer: VecNormalize | None, path: Path | None = None) -> None:
+        self.model, self.normalizer, self.path = model, normalizer, path
+
+    @classmethod
+    def load(cls, path: str | Path, env: gym.Env | None = None) -> SB3Policy:
+        """Load ``path`` (``.zip``), checking its spaces against ``env``'s."""
+        path = Path(path)
+        algo = detect_algo(path)
+        try:
+            model = ALGO_CLASSES[algo].load(path, device="cpu")
+        except Exception as err:  # noqa: BLE001
+            raise ModelFileError(
+                f"{path}: SB3 could not load it as {algo.upper()} ({type(err).__name__}: {err})"
+            ) from err
+        if env is not None:
+            for what in ("observation_space", "action_space"):
+                mine, theirs = getattr(model, what), getattr(env, what)
+                if mine != theirs:
+                    raise ModelFileError(f"{path}: the model's {what} {mine} does not match the env's {theirs}")
+        return cls(model, load_normalizer(vecnormalize_path(path)), path)
+
+    def predict(
+        self,
+        observation: dict[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        obs = self.normalizer.normalize_obs(observation) if self.normalizer is not None else observation
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+def load_policy(spec: str, env: gym.Env, seed: int = 0) -> Policy:
+    """``expert`` / ``expert:<preset>`` (configs/expert), ``random``, or a path to an SB3 ``.zip``."""
+    if spec == "random":
+        return RandomPolicy(env.action_space, seed)
+    if spec == "expert" or spec.startswith("expert:"):
+        from falter_gym.baselines import FalterExpert
+
+        return FalterExpert.from_env(env, spec.partition(":")[2] or "default")
+    if spec.endswith(".zip") or Path(spec).exists():
+        return SB3Policy.load(spec, env)
+    raise ModelFileError(f"policy {spec!r}: allowed values: expert, expert:<preset>, random, or a path to a .zip")

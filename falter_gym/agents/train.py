@@ -1,0 +1,242 @@
+"""``falter train``: SB3 PPO / SAC / TD3 on falter_gym with held-out evaluation, checkpoints, TensorBoard
+and CSV logs, ``--resume`` and initialisation from an imitation model; one run folder per run::
+
+    runs/<name>/config.yaml            the resolved config (``falter train runs/<name>/config.yaml`` reruns it)
+    runs/<name>/model.zip              the final model, with model_vecnormalize.pkl (state statistics)
+    runs/<name>/checkpoints/           rl_model_<N>_steps.zip + rl_model_vecnormalize_<N>_steps.pkl
+    runs/<name>/evaluations.npz        EvalCallback's held-out results (timesteps, rewards, successes)
+    runs/<name>/progress.csv, events.* the SB3 logger's CSV and TensorBoard output
+    runs/<name>/best/best_model.zip    the best held-out evaluation
+    runs/<name>/train_summary.json     timesteps, wall and CPU time
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import resource
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+from falter_gym.agents.config import TrainConfig
+from falter_gym.agents.envs import make_vec_env
+from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
+from falter_gym.config import atomic_write_text, save_yaml
+
+#: Training worlds of run seed ``s`` start at seed ``s * TRAIN_SEED_STRIDE`` of the training split.
+TRAIN_SEED_STRIDE = 100_000
+_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+
+
+def save_model(model: BaseAlgorithm, path: Path) -> None:
+    """``model.save`` to a temporary file, then rename: a reader never sees a half-written zip."""
+    tmp = path.with_name(f".{path.stem}.tmp.zip")
+    model.save(tmp)
+    os.replace(tmp, path)
+
+
+def save_normalizer(norm: VecNormalize, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    norm.save(str(tmp))
+    os.replace(tmp, path)
+
+
+class AtomicCheckpoint(CheckpointCallback):
+    """SB3's CheckpointCallback, written atomically (statistics first, then the model zip that marks a
+    complete checkpoint)."""
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq == 0:
+            norm = self.model.get_vec_normalize_env()
+            if self.save_vecnormalize and norm is not None:
+                save_normalizer(norm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
+            save_model(self.model, Path(self._checkpoint_path(extension="zip")))
+        return True
+
+
+class HeldOutEval(EvalCallback):
+    """EvalCallback on the same held-out worlds every time (the eval env's seeds restart), keeping the
+    evaluations of an earlier part of a resumed run."""
+
+    def __init__(self, *args: Any, previous: Path | None = None, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if previous is not None and previous.is_file():
+            with np.load(previous) as old:
+                self.evaluations_timesteps = old["timesteps"].tolist()
+                self.evaluations_results = old["results"].tolist()
+                self.evaluations_length = old["ep_lengths"].tolist()
+                if "successes" in old:
+                    self.evaluations_successes = old["successes"].tolist()
+
+    def _on_step(self) -> bool:
+        if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            self.eval_env.env_method("restart")
+        return super()._on_step()
+
+
+def latest_checkpoint(folder: Path) -> Path | None:
+    """The checkpoint zip with the most steps in ``folder``, if any."""
+    found = [(int(m.group(1)), p) for p in folder.glob("rl_model_*_steps.zip") if (m := _CHECKPOINT.search(p.name))]
+    return max(found)[1] if found else None
+
+
+def build_model(cfg: TrainConfig, venv: VecEnv) -> BaseAlgorithm:
+    """A fresh SB3 model of ``cfg.algo`` with the configured networks and hyper-parameters."""
+    policy_kwargs: dict[str, Any] = {
+        "features_extractor_kwargs": {"cnn_output_dim": cfg.policy.features_dim},
+        "net_arch": list(cfg.policy.net_arch),
+    }
+    common = {"policy": "MultiInputPolicy", "env": venv, "seed": cfg.seed, "device": cfg.device, "verbose": 0}
+    if cfg.algo == "ppo":
+        p = cfg.ppo
+        policy_kwargs["log_std_init"] = p.log_std_init
+        return ALGO_CLASSES["ppo"](
+            learning_rate=p.learning_rate,
+            n_steps=p.n_steps,
+            batch_size=p.batch_size,
+            n_epochs=p.n_epochs,
+            gamma=p.gamma,
+            gae_lambda=p.gae_lambda,
+            clip_range=p.clip_range,
+            ent_coef=p.ent_coef,
+            vf_coef=p.vf_coef,
+            max_grad_norm=p.max_grad_norm,
+            policy_kwargs=policy_kwargs,
+            **common,
+        )
+    o = cfg.off_policy
+    return ALGO_CLASSES[cfg.algo](
+        learning_rate=o.learning_rate,
+        buffer_size=o.buffer_size,
+        learning_starts=o.learning_starts,
+        batch_size=o.batch_size,
+        tau=o.tau,
+        gamma=o.gamma,
+        train_freq=o.train_freq,
+        gradient_steps=o.gradient_steps,
+        policy_kwargs=policy_kwargs,
+        **common,
+    )
+
+
+def _wrap_normalizer(cfg: TrainConfig, venv: VecEnv, training: bool) -> VecEnv:
+    if not cfg.normalize_state:
+        return venv
+    return VecNormalize(venv, training=training, norm_obs=True, norm_reward=training, norm_obs_keys=["state"])
+
+
+def run_folder(cfg: TrainConfig) -> Path:
+    return Path(cfg.runs_dir) / cfg.name
+
+
+def train(cfg: TrainConfig, resume: bool = False) -> Path:
+    """Train per ``cfg``; returns the final model's path. ``resume`` continues from the run folder's
+    latest checkpoint up to ``total_timesteps``."""
+    out = run_folder(cfg)
+    checkpoint = latest_checkpoint(out / "checkpoints") if resume else None
+    if resume and checkpoint is None:
+        raise FileNotFoundError(f"--resume: no checkpoint rl_model_<N>_steps.zip in {out / 'checkpoints'}")
+    if not resume and (out / "model.zip").exists():
+        raise FileExistsError(f"{out} already holds a trained model; pick another name= or pass --resume")
+    out.mkdir(parents=True, exist_ok=True)
+    save_yaml(cfg, out / "config.yaml")
+    summary_path = out / "train_summary.json"
+    previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
+
+    venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env)
+    eval_env = make_vec_env(cfg.env, 1, "test", 0, "dummy", cycle=cfg.n_eval_episodes)
+    eval_env = _wrap_normalizer(cfg, eval_env, training=False)
+    if checkpoint is not None:
+        stats = vecnormalize_path(checkpoint)
+        venv = VecNormalize.load(str(stats), venv) if cfg.normalize_state else venv
+        model = ALGO_CLASSES[detect_algo(checkpoint)].load(checkpoint, env=venv, device=cfg.device)
+    else:
+        venv = _wrap_normalizer(cfg, venv, training=True)
+        model = build_model(cfg, venv)
+        if cfg.init_from is not None:
+            init_from_model(model, venv, Path(cfg.init_from))
+    if resume and (out / "progress.csv").exists():  # SB3's CSV logger truncates: keep the earlier part
+        parts = len(list(out.glob("progress.*.csv")))
+        os.replace(out / "progress.csv", out / f"progress.{parts}.csv")
+    model.set_logger(configure(str(out), ["csv", "tensorboard"]))
+
+    callbacks = []
+    if cfg.checkpoint_freq:
+        callbacks.append(
+            AtomicCheckpoint(
+                max(cfg.checkpoint_freq // cfg.n_envs, 1), str(out / "checkpoints"), save_vecnormalize=True
+            )
+        )
+    if cfg.eval_freq:
+        callbacks.append(
+            HeldOutEval(
+                eval_env,
+                n_eval_episodes=cfg.n_eval_episodes,
+                eval_freq=max(cfg.eval_freq // cfg.n_envs, 1),
+                log_path=str(out),
+                best_model_save_path=str(out / "best"),
+                verbose=0,
+                previous=out / "evaluations.npz" if resume else None,
+            )
+        )
+    remaining = cfg.total_timesteps - model.num_timesteps
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    if remaining > 0:
+        model.learn(
+            remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=checkpoint is None,
+            progress_bar=cfg.progress_bar,
+            tb_log_name="tb",
+        )
+    norm = model.get_vec_normalize_env()
+    if norm is not None:
+        save_normalizer(norm, out / "model_vecnormalize.pkl")
+    save_model(model, out / "model.zip")
+    venv.close()
+    eval_env.close()
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    summary = {
+        "algo": cfg.algo,
+        "timesteps": int(model.num_timesteps),
+        "wall_time_s": previous.get("wall_time_s", 0.0) + wall,
+        "cpu_time_s": previous.get("cpu_time_s", 0.0) + cpu + children.ru_utime + children.ru_stime,
+        "init_from": cfg.init_from,
+        "init_wall_time_s": previous.get("init_wall_time_s", _init_wall_time(cfg.init_from)),
+        "resumed": bool(resume) or previous.get("resumed", False),
+    }
+    atomic_write_text(summary_path, json.dumps(summary, indent=2))
+    return out / "model.zip"
+
+
+def _init_wall_time(init_from: str | None) -> float:
+    """Training wall time [s] of the model a run was initialised from (its run folder's summary)."""
+    if init_from is None:
+        return 0.0
+    summary = Path(init_from).with_name("train_summary.json")
+    if not summary.is_file():
+        return 0.0
+    data = json.loads(summary.read_text())
+    return float(data.get("wall_time_s", 0.0)) + float(data.get("init_wall_time_s", 0.0))
+
+
+def init_from_model(model: BaseAlgorithm, venv: VecEnv, path: Path) -> None:
+    """Copy the policy weights of ``path`` (an SB3 zip from ``falter imitate`` or ``falter train``) into
+    ``model``, and its state statistics into the VecNormalize wrapper."""
+    detect_algo(path)  # a clear error for a missing or foreign file
+    try:
+        model.set_parameters(str(path), exact_match=True, device=model.device)
+    except Exception as err:  # noqa: BLE001
+        raise ValueError(f"init_from {path}: its networks do not match this config's policy ({err})") from err
+    stats = load_normalizer(vecnormalize_path(path))
+    if stats is not None and isinstance(venv, VecNormalize):
+        venv.obs_rms = stats.obs_rms

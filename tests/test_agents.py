@@ -1,0 +1,218 @@
+"""Training, imitation, evaluation and model files, on small budgets in a small hall world."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from falter_gym.agents import evaluation
+from falter_gym.agents.config import CompareConfig, EnvSpec, ImitateConfig, TrainConfig, load_run_config
+from falter_gym.agents.imitate import Dataset, imitate
+from falter_gym.agents.policies import ModelFileError, SB3Policy, vecnormalize_path
+from falter_gym.agents.train import latest_checkpoint, save_model, train
+from falter_gym.cli import main
+from falter_gym.config import ConfigError, build, load_yaml
+from tests.conftest import HALL
+
+HALL_ENV = {"id": "falter_gym/Rooms-v0", "config": "default", "overrides": {"scenario": "map", "map_text": HALL, "map_cell_size": 0.5}}
+SMALL_NET = {"features_dim": 16, "net_arch": [16]}
+
+
+def train_cfg(tmp_path: Path, **extra: object) -> TrainConfig:
+    data = {
+        "name": "t", "runs_dir": str(tmp_path), "env": HALL_ENV, "n_envs": 2, "vec_env": "dummy",
+        "total_timesteps": 256, "policy": SMALL_NET, "ppo": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        "eval_freq": 0, "checkpoint_freq": 128, "progress_bar": False,
+    }  # fmt: skip
+    data.update(extra)
+    return build(TrainConfig, data)
+
+
+def test_train_writes_a_model_that_loads_and_predicts_and_resume_continues(tmp_path: Path) -> None:
+    cfg = train_cfg(tmp_path)
+    path = train(cfg)
+    run = path.parent
+    assert {"config.yaml", "model.zip", "model_vecnormalize.pkl", "train_summary.json", "progress.csv"} <= {
+        p.name for p in run.iterdir()
+    }
+    assert list(run.glob("events.out.tfevents.*"))  # TensorBoard
+    assert latest_checkpoint(run / "checkpoints").name == "rl_model_256_steps.zip"
+    # The saved config is the resolved config: loading it gives the same run.
+    assert build(TrainConfig, load_yaml(run / "config.yaml")) == cfg
+    env = evaluation.make_env(cfg.env)
+    policy = SB3Policy.load(path, env)
+    assert policy.normalizer is not None and policy.normalizer.norm_obs_keys == ["state"]
+    obs, _ = env.reset(seed=1_000_000)
+    action, _ = policy.predict(obs)
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1.0)
+    env.close()
+    with pytest.raises(FileExistsError, match="--resume"):
+        train(cfg)
+
+    resumed = build(TrainConfig, {**yaml.safe_load((run / "config.yaml").read_text()), "total_timesteps": 384})
+    train(resumed, resume=True)
+    summary = json.loads((run / "train_summary.json").read_text())
+    assert summary["timesteps"] == 384 and summary["resumed"]
+    assert latest_checkpoint(run / "checkpoints").name == "rl_model_384_steps.zip"
+    assert (run / "progress.0.csv").is_file()  # the first part's log is kept
+
+
+def test_held_out_evaluation_uses_test_seeds_every_time(tmp_path: Path) -> None:
+    path = train(train_cfg(tmp_path, total_timesteps=128, eval_freq=64, n_eval_episodes=2, checkpoint_freq=0))
+    with np.load(path.parent / "evaluations.npz") as d:
+        assert d["timesteps"].tolist() == [64, 128]
+        lengths = d["ep_lengths"]
+    assert lengths.shape == (2, 2)
+
+
+def test_split_seeds_wrapper_sequences() -> None:
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    from falter_gym.agents.envs import SplitSeeds
+
+    wrapped = SplitSeeds(env, "test", first=3, stride=2, cycle=2)
+    seeds = []
+    for _ in range(3):
+        seeds.append(wrapped.next_seed())
+        wrapped.reset()
+    assert seeds == [1_000_003, 1_000_005, 1_000_003]
+    with pytest.raises(ValueError, match="allowed values: train, test"):
+        SplitSeeds(env, "val", 0)
+    env.close()
+
+
+def imitate_cfg(tmp_path: Path, **extra: object) -> ImitateConfig:
+    data = {
+        "name": "bc", "runs_dir": str(tmp_path), "env": HALL_ENV, "policy": SMALL_NET, "expert_episodes": 2,
+        "validation_episodes": 1, "epochs": 25, "batch_size": 64, "learning_rate": 1e-3, "max_episode_steps": 150,
+    }  # fmt: skip
+    data.update(extra)
+    return build(ImitateConfig, data)
+
+
+def test_bc_lowers_held_out_action_error_and_dagger_aggregates(tmp_path: Path) -> None:
+    path = imitate(imitate_cfg(tmp_path))
+    log = json.loads(path.with_name("imitation_log.json").read_text())
+    assert log[0]["val_error"] < 0.5 * log[0]["untrained_val_error"]
+    data = Dataset.load(path.with_name("dataset.npz"))
+    assert data.depth.dtype == np.uint8 and data.depth.shape[1:] == (1, 48, 64) and len(data) > 50
+    assert np.all(np.abs(data.action) <= 1.0)
+
+    # DAgger from the saved dataset: one round with the learner acting half of the time.
+    dagger = imitate_cfg(tmp_path, name="dagger", method="dagger", dataset=str(path.with_name("dataset.npz")),
+                         rounds=1, episodes_per_round=1, epochs=2, beta0=0.5)  # fmt: skip
+    dpath = imitate(dagger)
+    dlog = json.loads(dpath.with_name("imitation_log.json").read_text())
+    assert [r["round"] for r in dlog] == [0, 1] and dlog[1]["beta"] == 0.5
+    assert dlog[1]["samples"] > dlog[0]["samples"] == len(data)
+
+    # PPO fine-tunes the imitation model: the weights are copied exactly.
+    ft = train(train_cfg(tmp_path, name="ft", total_timesteps=64, checkpoint_freq=0, init_from=str(dpath),
+                         ppo={"n_steps": 32, "batch_size": 32, "n_epochs": 1, "learning_rate": 0.0}))  # fmt: skip
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    a, b = SB3Policy.load(dpath, env), SB3Policy.load(ft, env)
+    obs, _ = env.reset(seed=1_000_000)
+    np.testing.assert_allclose(a.predict(obs)[0], b.predict(obs)[0], atol=1e-5)
+    env.close()
+
+
+def test_bad_model_files_give_clear_errors(tmp_path: Path) -> None:
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    with pytest.raises(ModelFileError, match="does not exist"):
+        SB3Policy.load(tmp_path / "missing.zip", env)
+    junk = tmp_path / "junk.zip"
+    junk.write_bytes(b"not a zip at all")
+    with pytest.raises(ModelFileError, match="not an SB3 model"):
+        SB3Policy.load(junk, env)
+    foreign = tmp_path / "foreign.zip"
+    with zipfile.ZipFile(foreign, "w") as z:
+        z.writestr("hello.txt", "a zip, but not a model")
+    with pytest.raises(ModelFileError, match="not an SB3 model"):
+        SB3Policy.load(foreign, env)
+    truncated = tmp_path / "truncated.zip"
+    good = train(train_cfg(tmp_path, total_timesteps=64, checkpoint_freq=0, ppo={"n_steps": 32, "batch_size": 32}))
+    truncated.write_bytes(good.read_bytes()[:2000])
+    with pytest.raises(ModelFileError):
+        SB3Policy.load(truncated, env)
+    env.close()
+    other = evaluation.make_env(EnvSpec(**{**HALL_ENV, "overrides": {**HALL_ENV["overrides"], "sensor": {"width": 80, "height": 60}}}))
+    with pytest.raises(ModelFileError, match="observation_space"):
+        SB3Policy.load(good, other)
+    other.close()
+    bad_stats = vecnormalize_path(good)
+    bad_stats.write_bytes(b"garbage")
+    with pytest.raises(ModelFileError, match="VecNormalize"):
+        SB3Policy.load(good, evaluation.make_env(EnvSpec(**HALL_ENV)))
+
+
+def test_model_save_is_atomic(tmp_path: Path) -> None:
+    class Failing:
+        def save(self, path: Path) -> None:
+            Path(path).write_bytes(b"half")
+            raise OSError("disk full")
+
+    target = tmp_path / "model.zip"
+    with pytest.raises(OSError):
+        save_model(Failing(), target)  # type: ignore[arg-type]
+    assert not target.exists()
+
+
+def test_evaluate_expert_and_model_share_one_code_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    model = train(train_cfg(tmp_path, total_timesteps=64, checkpoint_freq=0, ppo={"n_steps": 32, "batch_size": 32}))
+    seen = []
+    real = evaluation.run_episode
+
+    def spy(env, policy, seed, frames=None):  # type: ignore[no-untyped-def]
+        seen.append(type(policy).__name__)
+        return real(env, policy, seed, frames)
+
+    monkeypatch.setattr(evaluation, "run_episode", spy)
+    spec = EnvSpec(**HALL_ENV)
+    expert = evaluation.evaluate("expert", spec, [1_000_000])
+    learned = evaluation.evaluate(str(model), spec, [1_000_000])
+    assert seen == ["FalterExpert", "SB3Policy"]
+    assert expert[0].success  # the hall is free: the expert reaches the goal
+    assert learned[0].steps >= 1
+    with pytest.raises(ModelFileError, match="allowed values: expert"):
+        evaluation.evaluate("nonsense", spec, [1])
+
+
+def test_cli_evaluate_and_config_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["evaluate", "--policy", "random", "--episodes", "2", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "1000000" in out and "1000001" in out and "collision" in out
+    with pytest.raises(ConfigError, match="algo: 'dqn' is not allowed; allowed values: ppo, sac, td3"):
+        load_run_config(TrainConfig, "ppo", "agents", ["algo=dqn"])
+    with pytest.raises(ConfigError, match="unknown config key ppo.n_step"):
+        load_run_config(TrainConfig, "ppo", "agents", ["ppo.n_step=3"])
+    with pytest.raises(ConfigError, match="key=value"):
+        load_run_config(TrainConfig, "ppo", "agents", ["total_timesteps"])
+    with pytest.raises(ConfigError, match="unknown agents preset"):
+        load_run_config(TrainConfig, "nope", "agents")
+
+
+def test_compare_writes_consistent_report(tmp_path: Path) -> None:
+    cfg = build(
+        CompareConfig,
+        {"name": "c", "out_dir": str(tmp_path), "env": HALL_ENV, "episodes": 2, "workers": 1, "videos": False,
+         "trajectory_episodes": 1, "bootstrap_samples": 200,
+         "policies": [{"name": "expert", "policy": "expert"}, {"name": "random", "policy": "random"}]},
+    )  # fmt: skip
+    from falter_gym.agents.compare import compare
+
+    out = compare(cfg)
+    report = json.loads((out / "results.json").read_text())
+    assert report["seeds"] == [1_000_000, 1_000_001]
+    for name in ("expert", "random"):
+        eps = report["policies"][name]["episodes"]
+        assert [e["seed"] for e in eps] == report["seeds"]
+        assert report["policies"][name]["summary"]["success"]["mean"] == pytest.approx(np.mean([e["success"] for e in eps]))
+    assert report["policies"]["expert"]["summary"]["success"]["mean"] == 1.0
+    table = (out / "results.md").read_text()
+    assert table.count("\n| ") == 2 and "| expert | 1.00 [1.00, 1.00]" in table
+    assert (out / "bars.png").stat().st_size > 0 and (out / "trajectories.png").is_file()
+    assert not list(out.glob(".*tmp*"))

@@ -1,0 +1,88 @@
+"""Metric code on scripted episodes against hand-computed values."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from falter_gym.agents.metrics import (
+    EpisodeResult,
+    bootstrap_ci,
+    iqm,
+    iqm_ci,
+    soft_spl,
+    spl,
+    summarise,
+    surface_distance,
+)
+from falter_gym.envs.primitives import Kind, Primitives
+
+
+def episode(seed: int, success: bool, collision: bool, path: float, shortest: float, steps: int, final: float) -> EpisodeResult:
+    return EpisodeResult(
+        seed=seed, success=success, collision=collision, timeout=not (success or collision), steps=steps, dt=1 / 15,
+        path_length=path, shortest_path_length=shortest, start_distance=10.0, final_distance=final,
+        min_clearance=0.5, trajectory=np.zeros((steps + 1, 3)),
+    )  # fmt: skip
+
+
+def test_spl_and_soft_spl_hand_computed() -> None:
+    assert spl(True, 10.0, 12.5) == pytest.approx(0.8)
+    assert spl(True, 10.0, 9.0) == pytest.approx(1.0)  # p < l (goal radius) counts as l
+    assert spl(False, 10.0, 10.0) == 0.0
+    # Half of the way done along a path 25 % longer than the shortest: 0.5 * 10 / 12.5.
+    assert soft_spl(10.0, 5.0, 10.0, 12.5) == pytest.approx(0.4)
+    assert soft_spl(10.0, 12.0, 10.0, 3.0) == 0.0  # moved away: no progress
+
+
+def test_summary_of_scripted_episodes() -> None:
+    eps = [
+        episode(1, True, False, 12.5, 10.0, 150, 0.3),  # SPL 0.8, 10 s to goal
+        episode(2, False, True, 4.0, 10.0, 40, 7.0),  # collision
+        episode(3, False, False, 20.0, 10.0, 1500, 2.0),  # timeout
+        episode(4, True, False, 10.0, 10.0, 75, 0.2),  # SPL 1.0, 5 s to goal
+    ]
+    s = summarise(eps, samples=500)
+    assert s["success"]["mean"] == pytest.approx(0.5)
+    assert s["collision"]["mean"] == pytest.approx(0.25)
+    assert s["timeout"]["mean"] == pytest.approx(0.25)
+    assert s["spl"]["mean"] == pytest.approx((0.8 + 1.0) / 4)
+    assert s["time_to_goal"]["mean"] == pytest.approx(7.5)  # successful episodes only
+    assert s["mean_speed"]["mean"] == pytest.approx(np.mean([12.5 / 10, 4.0 / (40 / 15), 20.0 / 100, 10.0 / 5]))
+    assert s["soft_spl"]["mean"] == pytest.approx(np.mean([0.97 * 0.8, 0.3, 0.8 * 0.5, 0.98]))
+    for m in ("success", "spl", "path_length"):
+        assert s[m]["ci_low"] <= s[m]["mean"] <= s[m]["ci_high"]
+
+
+def test_bootstrap_ci_is_degenerate_for_constant_and_drops_nan() -> None:
+    assert bootstrap_ci([1.0, 1.0, 1.0]) == (1.0, 1.0, 1.0)
+    mean, lo, hi = bootstrap_ci([0.0, 1.0, math.nan] * 20, samples=1000)
+    assert mean == pytest.approx(0.5) and 0.3 < lo < 0.5 < hi < 0.7
+    assert all(math.isnan(v) for v in bootstrap_ci([math.nan]))
+
+
+def test_iqm_hand_computed() -> None:
+    assert iqm(np.arange(1, 9)) == pytest.approx(4.5)  # mean of 3, 4, 5, 6
+    assert iqm(np.arange(1, 6)) == pytest.approx(3.0)  # 0.75 * 2 + 3 + 0.75 * 4 over 2.5
+    assert iqm(np.array([0.0, 0.0, 1.0, 100.0])) == pytest.approx(0.5)  # the outlier is trimmed
+    scores = np.array([[0.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.0, 1.0, 1.0]])
+    value, lo, hi = iqm_ci(scores, samples=300)
+    assert value == pytest.approx(iqm(scores)) and lo <= value <= hi
+    with pytest.raises(ValueError, match="runs, episodes"):
+        iqm_ci(np.zeros(3))
+
+
+def test_surface_distance_to_box_and_cylinder() -> None:
+    prims = Primitives()
+    prims.add_box((0.0, 0.0, 1.0), (1.0, 0.5, 1.0), Kind.BOX, 0.0, 0)
+    prims.add_cylinder((5.0, 0.0, 1.5), 0.25, 1.5, Kind.PILLAR, 1)
+    pts = np.array([[2.0, 0.0, 1.0], [0.0, 1.5, 1.0], [2.0, 1.5, 1.0], [0.0, 0.0, 1.0], [5.0, 1.25, 1.0], [5.0, 0.0, 3.5]])
+    expected = [1.0, 1.0, math.hypot(1.0, 1.0), 0.0, 1.0, 0.5]
+    np.testing.assert_allclose(surface_distance(pts, prims), expected, atol=1e-12)
+    # A box rotated by 90 degrees swaps its half extents.
+    rot = Primitives()
+    rot.add_box((0.0, 0.0, 1.0), (1.0, 0.5, 1.0), Kind.BOX, math.pi / 2, 0)
+    np.testing.assert_allclose(surface_distance(np.array([[0.0, 2.0, 1.0]]), rot), [1.0], atol=1e-12)
+    np.testing.assert_allclose(surface_distance(pts[:1], prims, skip=(Kind.BOX,)), [2.75], atol=1e-12)
