@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 import falter_gym  # noqa: F401  (registers the environments)
+from falter_gym.figures import cli as figures_cli
 
 
 class VideoWriter:
@@ -156,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--offset", type=int, default=0, help="skip this many seeds of the split")
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.set_defaults(func=cmd_expert)
+    figures_cli.add_parser(sub)
     return parser
 
 
