@@ -122,7 +122,9 @@ def save_figure(fig: Figure, path: Path) -> Path:
 
 
 @contextmanager
-def scene_env(map_text: str = LAB_MAP, width: int = SIM_BEAMS_WH[0], height: int = SIM_BEAMS_WH[1]) -> Iterator[FalterEnv]:
+def scene_env(
+    map_text: str = LAB_MAP, width: int = SIM_BEAMS_WH[0], height: int = SIM_BEAMS_WH[1]
+) -> Iterator[FalterEnv]:
     """A map-scenario env (ray-cast depth at ``width x height`` px), reset with seed 0, closed on exit."""
     env = gym.make(
         "falter_gym/Rooms-v0",

@@ -195,7 +195,7 @@ def dead_reckoning_drift(
 def _draw_map(ax: object, route: Route, title: str, with_path: bool) -> None:
     """The floor map (walls black) in metres, start and goal, optionally the route."""
     extent = (0.0, THESIS_MAP_M[0], THESIS_MAP_M[1], 0.0)
-    ax.imshow(~route.occupancy, cmap="gray", vmin=0, vmax=1, extent=extent, aspect="auto")  # type: ignore[attr-defined]
+    ax.imshow(~route.occupancy, cmap="gray", vmin=0, vmax=1, extent=extent, aspect="equal")  # type: ignore[attr-defined]
     if with_path:
         ax.plot(route.path_m[:, 0], route.path_m[:, 1], "r-", lw=1.5, label=f"A* route, {route.length_m:.1f} m")  # type: ignore[attr-defined]
     start, goal = px_to_metres(np.array([THESIS_START_PX, THESIS_GOAL_PX]))

@@ -36,7 +36,6 @@ FIGURES: dict[str, FigureFn] = {
 }
 
 
-
 def select(only: Sequence[str] | None = None) -> list[str]:
     """Registry names to run: all, or those in ``only`` (a name, or a prefix such as ``fig6``), thesis order.
 

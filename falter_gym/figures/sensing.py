@@ -50,7 +50,7 @@ def fig4_3_4_4_depth_binary(out_dir: Path, seed: int = 0) -> FigureResult:
     ax_d.set_title("fig. 4.3: depth image (clamped) [m]")
     fig.colorbar(im, ax=ax_d, shrink=0.8, label="z-depth [m]")
     ax_b.imshow(binary, cmap="gray", vmin=0, vmax=255)
-    ax_b.set_title("fig. 4.4: binary depth image (255 = obstacle < 3 m)")
+    ax_b.set_title("fig. 4.4: binary image (white 255 = obstacle < 3 m)")
     for ax in (ax_d, ax_b):
         ax.set_xlabel("column [px]")
         ax.set_ylabel("row [px]")

@@ -70,8 +70,13 @@ KALMAN_PROCESS_VAR_PX2 = 400.0
 64x48, scaled by (640/64)^2)."""
 KALMAN_Q_SWEEP_PX2 = (0.0, 400.0, 4000.0, 40000.0)
 """The thesis's sensor variance Q swept in fig. 6.4 [px^2 at 640x480]: 0 = no filter (ch. 6.1)."""
-GRID_SCENE = Pose(*cell_xy(10, 3), yaw_deg=5.0)
-"""Fig. 6.8-6.11 and 6.13: a pillar ahead, the path passes it."""
+GRID_SCENE = Pose(*cell_xy(9, 4), yaw_deg=0.0)
+"""Fig. 6.8-6.11 and 6.13: a pillar ahead; the path passes it on the right, over several nodes."""
+APPROACH_FRAMES = 6
+"""Fig. 6.12: frames the planner runs (with its memory) while turning into each scene, so the Kalman
+filter has a history and the filtered target (green) can differ from the spiral's (yellow)."""
+APPROACH_YAW_DEG = 15.0
+"""Fig. 6.12: the turn into each scene [deg], from ``yaw + APPROACH_YAW_DEG`` to ``yaw``."""
 CLOUD_STRIDE = 2
 """Fig. 6.13 draws every CLOUD_STRIDE-th beam of the 64x48 obstacle point cloud."""
 
@@ -91,6 +96,26 @@ def _scene_plan(env: object, expert: FalterExpert, pose: Pose) -> tuple[np.ndarr
     _, depth, obs = capture(env, pose)  # type: ignore[arg-type]
     result = expert.plan(obs["depth"], obs["state"], ExpertMemory())
     return depth, result, _planning_depth(depth)
+
+
+def _approach_plan(env: object, expert: FalterExpert, pose: Pose) -> tuple[np.ndarray, PlanResult]:
+    """Clamped 64x48 depth [m] and the expert's plan at ``pose`` after turning into it over
+    :data:`APPROACH_FRAMES` frames with one memory (spiral end point, Kalman state)."""
+    memory = ExpertMemory()
+    depth, result = np.empty(0), None
+    for k in range(APPROACH_FRAMES):
+        yaw = pose.yaw_deg + APPROACH_YAW_DEG * (1.0 - k / max(APPROACH_FRAMES - 1, 1))
+        _, depth, obs = capture(env, Pose(pose.x, pose.y, yaw, pose.z))  # type: ignore[arg-type]
+        result = expert.plan(obs["depth"], obs["state"], memory)
+    assert result is not None
+    return depth, result
+
+
+def _path_pixels(path_m: np.ndarray) -> np.ndarray:
+    """Image pixels ``(K, 2)`` [px at 640x480] of the camera-frame path points at or beyond 0.9 m (the
+    stretch from the camera to the first node would project off the image)."""
+    ahead = path_m[path_m[:, 0] >= NEAR_M - 1e-9]
+    return camera_to_pixels(ahead, *THESIS_PLANNING_WH)
 
 
 def _draw_rect(ax: object, rect: tuple[float, float, float, float], color: str, label: str | None = None) -> None:
@@ -245,7 +270,7 @@ def fig6_8_6_9_astar(out_dir: Path, seed: int = 0) -> FigureResult:
     if result.path is None:
         raise RuntimeError(f"fig. 6.8 scene gave no path (mode {result.mode}); the lab map changed")
     nodes = result.path[1:]  # the expert prepends the camera itself
-    uv = camera_to_pixels(nodes, *THESIS_PLANNING_WH)
+    uv = _path_pixels(nodes)
     fig = new_figure(12.0, 4.6)
     ax_g, ax_p = fig.subplots(1, 2, width_ratios=(1.3, 1))
     ax_g.imshow(result.binary, cmap="gray", vmin=0, vmax=255)
@@ -320,7 +345,7 @@ def fig6_12_6_13_planner(out_dir: Path, seed: int = 0) -> FigureResult:
     with scene_env() as env:
         expert = _expert(env)
         for name, pose in TARGET_SCENES:
-            depth, result, _ = _scene_plan(env, expert, pose)
+            depth, result = _approach_plan(env, expert, pose)
             results.append((name, depth, result))
         cloud_depth, grid_result, _ = _scene_plan(env, expert, GRID_SCENE)
     fig = new_figure(14.0, 8.0)
@@ -330,17 +355,19 @@ def fig6_12_6_13_planner(out_dir: Path, seed: int = 0) -> FigureResult:
     paths_px = []
     for ax, (name, depth, result) in zip(axes, results):
         ax.imshow(_planning_depth(depth), cmap="gray", vmin=NEAR_M, vmax=FAR_M)
+        ax.set_xlim(-0.5, THESIS_PLANNING_WH[0] - 0.5)
+        ax.set_ylim(THESIS_PLANNING_WH[1] - 0.5, -0.5)
         if result.target_px is not None:
             _draw_rect(ax, _centred_rect(result.target_px, rect_wh), "gold")
         if result.filtered_px is not None:
             _draw_rect(ax, _centred_rect(result.filtered_px, rect_wh), "lime")
         if result.smooth_path is not None:
-            uv = camera_to_pixels(result.smooth_path[1:], *THESIS_PLANNING_WH)
+            uv = _path_pixels(result.smooth_path)
             ax.plot(uv[:, 0], uv[:, 1], "r-", lw=2)
             paths_px.append(uv)
         ax.set_title(f"{name} ({result.mode})", fontsize=10)
         ax.set_axis_off()
-    sub[0].suptitle("fig. 6.12: reaction to different scenes")
+    sub[0].suptitle("fig. 6.12: spiral target (yellow), Kalman-filtered target (green), path (red)")
     ax3 = sub[1].add_subplot(projection="3d")
     beams_w, beams_h = SIM_BEAMS_WH
     uu, vv = np.meshgrid(np.arange(beams_w), np.arange(beams_h))
