@@ -18,9 +18,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 
 from falter_gym.envs.vehicle import load_vehicle
-from falter_gym.figures.common import FigureResult, new_figure, save_figure
+from falter_gym.figures.output import FigureResult, new_figure, save_figure
 from falter_gym.planning import astar, dead_reckon_track, inflate
 
 THESIS_MAP_PX = (640, 480)
@@ -192,19 +193,19 @@ def dead_reckoning_drift(
     )
 
 
-def _draw_map(ax: object, route: Route, title: str, with_path: bool) -> None:
+def _draw_map(ax: Axes, route: Route, title: str, with_path: bool) -> None:
     """The floor map (walls black) in metres, start and goal, optionally the route."""
     extent = (0.0, THESIS_MAP_M[0], THESIS_MAP_M[1], 0.0)
-    ax.imshow(~route.occupancy, cmap="gray", vmin=0, vmax=1, extent=extent, aspect="equal")  # type: ignore[attr-defined]
+    ax.imshow(~route.occupancy, cmap="gray", vmin=0, vmax=1, extent=extent, aspect="equal")
     if with_path:
-        ax.plot(route.path_m[:, 0], route.path_m[:, 1], "r-", lw=1.5, label=f"A* route, {route.length_m:.1f} m")  # type: ignore[attr-defined]
+        ax.plot(route.path_m[:, 0], route.path_m[:, 1], "r-", lw=1.5, label=f"A* route, {route.length_m:.1f} m")
     start, goal = px_to_metres(np.array([THESIS_START_PX, THESIS_GOAL_PX]))
-    ax.plot(*start, "go", ms=8, label=f"start px {THESIS_START_PX}")  # type: ignore[attr-defined]
-    ax.plot(*goal, "b*", ms=12, label=f"goal px {THESIS_GOAL_PX}")  # type: ignore[attr-defined]
-    ax.set_xlabel("X [m]")  # type: ignore[attr-defined]
-    ax.set_ylabel("Y [m] (down, map frame of fig. 8.1)")  # type: ignore[attr-defined]
-    ax.set_title(title)  # type: ignore[attr-defined]
-    ax.legend(fontsize=7, loc="lower left")  # type: ignore[attr-defined]
+    ax.plot(*start, "go", ms=8, label=f"start px {THESIS_START_PX}")
+    ax.plot(*goal, "b*", ms=12, label=f"goal px {THESIS_GOAL_PX}")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m] (down, map frame of fig. 8.1)")
+    ax.set_title(title)
+    ax.legend(fontsize=7, loc="lower left")
 
 
 def fig8_2_8_3_floor_map(out_dir: Path, seed: int = 0) -> FigureResult:

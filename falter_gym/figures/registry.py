@@ -6,8 +6,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from falter_gym.figures.cli import DEFAULT_OUT
-from falter_gym.figures.common import FigureResult
 from falter_gym.figures.longterm import fig8_2_8_3_floor_map, fig8_4_dead_reckoning
+from falter_gym.figures.output import FigureResult
 from falter_gym.figures.sensing import fig4_3_4_4_depth_binary, fig4_6_pixel_geometry, fig7_5_7_6_sensor_clamping
 from falter_gym.figures.situational import (
     fig6_2_spiral,

@@ -8,17 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from falter_gym.figures.common import (
-    SIM_BEAMS_WH,
-    THESIS_PLANNING_WH,
-    FigureResult,
-    Pose,
-    capture,
-    cell_xy,
-    new_figure,
-    save_figure,
-    scene_env,
-)
+from falter_gym.figures.output import FigureResult, new_figure, save_figure
+from falter_gym.figures.scenes import SIM_BEAMS_WH, THESIS_PLANNING_WH, Pose, capture, cell_xy, scene_env
 from falter_gym.planning import binary_depth, pixel_size, pixel_to_camera
 from falter_gym.planning.depth import FAR_M, NEAR_M
 from falter_gym.planning.geometry import KINECT_HFOV_DEG, KINECT_VFOV_DEG

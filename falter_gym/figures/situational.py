@@ -13,21 +13,14 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.patches import Rectangle
 
 from falter_gym.baselines import FalterExpert
 from falter_gym.baselines.expert import ExpertMemory, PlanResult
-from falter_gym.figures.common import (
-    SIM_BEAMS_WH,
-    THESIS_PLANNING_WH,
-    FigureResult,
-    Pose,
-    capture,
-    cell_xy,
-    new_figure,
-    save_figure,
-    scene_env,
-)
+from falter_gym.envs.falter_env import FalterEnv
+from falter_gym.figures.output import FigureResult, new_figure, save_figure
+from falter_gym.figures.scenes import SIM_BEAMS_WH, THESIS_PLANNING_WH, Pose, capture, cell_xy, scene_env
 from falter_gym.planning import (
     binary_depth,
     camera_to_pixels,
@@ -81,7 +74,7 @@ CLOUD_STRIDE = 2
 """Fig. 6.13 draws every CLOUD_STRIDE-th beam of the 64x48 obstacle point cloud."""
 
 
-def _expert(env: object) -> FalterExpert:
+def _expert(env: FalterEnv) -> FalterExpert:
     """The thesis-preset expert for a scene env."""
     return FalterExpert.from_env(env, EXPERT_PRESET)
 
@@ -91,21 +84,21 @@ def _planning_depth(depth_m: np.ndarray) -> np.ndarray:
     return cv2.resize(depth_m.astype(np.float32), THESIS_PLANNING_WH, interpolation=cv2.INTER_NEAREST)
 
 
-def _scene_plan(env: object, expert: FalterExpert, pose: Pose) -> tuple[np.ndarray, PlanResult, np.ndarray]:
+def _scene_plan(env: FalterEnv, expert: FalterExpert, pose: Pose) -> tuple[np.ndarray, PlanResult, np.ndarray]:
     """Clamped 64x48 depth [m], the expert's fresh-memory plan and the 640x480 planning depth at ``pose``."""
-    _, depth, obs = capture(env, pose)  # type: ignore[arg-type]
+    _, depth, obs = capture(env, pose)
     result = expert.plan(obs["depth"], obs["state"], ExpertMemory())
     return depth, result, _planning_depth(depth)
 
 
-def _approach_plan(env: object, expert: FalterExpert, pose: Pose) -> tuple[np.ndarray, PlanResult]:
+def _approach_plan(env: FalterEnv, expert: FalterExpert, pose: Pose) -> tuple[np.ndarray, PlanResult]:
     """Clamped 64x48 depth [m] and the expert's plan at ``pose`` after turning into it over
     :data:`APPROACH_FRAMES` frames with one memory (spiral end point, Kalman state)."""
     memory = ExpertMemory()
     depth, result = np.empty(0), None
     for k in range(APPROACH_FRAMES):
         yaw = pose.yaw_deg + APPROACH_YAW_DEG * (1.0 - k / max(APPROACH_FRAMES - 1, 1))
-        _, depth, obs = capture(env, Pose(pose.x, pose.y, yaw, pose.z))  # type: ignore[arg-type]
+        _, depth, obs = capture(env, Pose(pose.x, pose.y, yaw, pose.z))
         result = expert.plan(obs["depth"], obs["state"], memory)
     assert result is not None
     return depth, result
@@ -118,10 +111,10 @@ def _path_pixels(path_m: np.ndarray) -> np.ndarray:
     return camera_to_pixels(ahead, *THESIS_PLANNING_WH)
 
 
-def _draw_rect(ax: object, rect: tuple[float, float, float, float], color: str, label: str | None = None) -> None:
+def _draw_rect(ax: Axes, rect: tuple[float, float, float, float], color: str, label: str | None = None) -> None:
     """Outline ``(x0, y0, w, h)`` [px] on an image axis."""
     x0, y0, w, h = rect
-    ax.add_patch(Rectangle((x0 - 0.5, y0 - 0.5), w, h, fill=False, ec=color, lw=2, label=label))  # type: ignore[attr-defined]
+    ax.add_patch(Rectangle((x0 - 0.5, y0 - 0.5), w, h, fill=False, ec=color, lw=2, label=label))
 
 
 def _centred_rect(centre: tuple[float, float], wh: tuple[int, int]) -> tuple[float, float, float, float]:
