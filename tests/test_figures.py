@@ -86,6 +86,18 @@ def test_kalman_sweep_smooths_more_as_q_grows(tmp_path):
     assert np.ptp(measured[:, 0]) > 200  # the heading sweep makes the target jump
 
 
+def test_planner_figures_plan_in_every_scene(tmp_path):
+    targets, planner = generate_figures(tmp_path, ["fig6_3_targets", "fig6_12_6_13_planner"])
+    assert (targets.data["n_tested"] > 1).all()  # every scene's centre is blocked: the spiral had to walk
+    assert set(planner.data["modes"]) == {"plan"}
+    for key in (k for k in planner.data if k.startswith("smooth_path_")):
+        path = planner.data[key]
+        assert np.allclose(path[0], 0.0) and path[-1, 0] == pytest.approx(3.0)  # camera -> 3 m layer
+    fig = generate_figures(tmp_path, ["fig6_8"])[0]
+    assert np.allclose(fig.data["path_px"][0], [319.5, 239.5])  # starts at the centre node (fig. 6.5)
+    assert fig.data["free_nodes"][0].sum() >= fig.data["free_nodes"][-1].sum()  # freedom shrinks with depth
+
+
 def test_sensor_figure_flags_far_beams_and_clamps(tmp_path):
     (result,) = generate_figures(tmp_path, ["fig7_5_7_6"])
     flagged, clamped = result.data["raw_flagged_m"], result.data["clamped_m"]
