@@ -63,6 +63,10 @@ KALMAN_PROCESS_VAR_PX2 = 400.0
 64x48, scaled by (640/64)^2)."""
 KALMAN_Q_SWEEP_PX2 = (0.0, 400.0, 4000.0, 40000.0)
 """The thesis's sensor variance Q swept in fig. 6.4 [px^2 at 640x480]: 0 = no filter (ch. 6.1)."""
+KALMAN_SHOWN_Q_PX2 = 4000.0
+"""Q of fig. 6.4's image panel [px^2 at 640x480], one of :data:`KALMAN_Q_SWEEP_PX2`."""
+KALMAN_REACH_FRAMES = 5
+"""Frames after the jump whose filtered targets fig. 6.4's image panel draws (the thesis's red rectangles)."""
 GRID_SCENE = Pose(*cell_xy(9, 4), yaw_deg=0.0)
 """Fig. 6.8-6.11 and 6.13: a pillar ahead; the path passes it on the right, over several nodes."""
 APPROACH_FRAMES = 6
@@ -111,10 +115,12 @@ def _path_pixels(path_m: np.ndarray) -> np.ndarray:
     return camera_to_pixels(ahead, *THESIS_PLANNING_WH)
 
 
-def _draw_rect(ax: Axes, rect: tuple[float, float, float, float], color: str, label: str | None = None) -> None:
-    """Outline ``(x0, y0, w, h)`` [px] on an image axis."""
+def _draw_rect(
+    ax: Axes, rect: tuple[float, float, float, float], color: str, label: str | None = None, lw: float = 2.0
+) -> None:
+    """Outline ``(x0, y0, w, h)`` [px] on an image axis (line width ``lw`` [pt])."""
     x0, y0, w, h = rect
-    ax.add_patch(Rectangle((x0 - 0.5, y0 - 0.5), w, h, fill=False, ec=color, lw=2, label=label))
+    ax.add_patch(Rectangle((x0 - 0.5, y0 - 0.5), w, h, fill=False, ec=color, lw=lw, label=label))
 
 
 def _centred_rect(centre: tuple[float, float], wh: tuple[int, int]) -> tuple[float, float, float, float]:
@@ -197,33 +203,36 @@ def fig6_3_targets(out_dir: Path, seed: int = 0) -> FigureResult:
     )
 
 
-def kalman_measurements() -> tuple[np.ndarray, np.ndarray]:
-    """Fig. 6.4's sequence: headings [deg] and the spiral's target per frame ``(N, 2)`` [px at 640x480],
-    each frame's spiral started at the previous frame's end point (ch. 6.1); NaN where nothing was free."""
+def kalman_measurements() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fig. 6.4's sequence: headings ``(N,)`` [deg], the spiral's target per frame ``(N, 2)`` [px at 640x480]
+    (each frame's spiral started at the previous frame's end point, ch. 6.1; NaN where nothing was free)
+    and the clamped 64x48 depth frames ``(N, 48, 64)`` [m]."""
     frames = np.arange(KALMAN_FRAMES)
     yaws = KALMAN_YAW_AMPLITUDE_DEG * np.sin(2.0 * math.pi * frames / KALMAN_FRAMES)
     width, height = THESIS_PLANNING_WH
     start: tuple[float, float] = centre_start((width, height), THESIS_RECT_WH)
     targets = np.full((KALMAN_FRAMES, 2), np.nan)
+    depths = np.empty((KALMAN_FRAMES, SIM_BEAMS_WH[1], SIM_BEAMS_WH[0]))
     with scene_env() as env:
         for k, yaw in enumerate(yaws):
             pose = Pose(KALMAN_POSE.x, KALMAN_POSE.y, float(yaw), KALMAN_POSE.z)
             _, depth, _ = capture(env, pose)
+            depths[k] = depth
             area = find_safe_area(binary_depth(_planning_depth(depth)), THESIS_RECT_WH, start)
             if area is not None:
                 targets[k] = area.centre
                 start = area.end
-    return yaws, targets
+    return yaws, targets, depths
 
 
 def fig6_4_kalman(out_dir: Path, seed: int = 0) -> FigureResult:
     """Fig. 6.4: the target before and after the Kalman filter for a sweep of the thesis's sensor variance Q,
     while the copter sweeps its heading; frame-to-frame jumps shrink as Q grows."""
-    yaws, measured = kalman_measurements()
+    yaws, measured, depths = kalman_measurements()
     filtered = {q: filter_track(measured, q, KALMAN_PROCESS_VAR_PX2) for q in KALMAN_Q_SWEEP_PX2}
     jumps = {q: float(np.sqrt(np.nanmean(np.sum(np.diff(f, axis=0) ** 2, axis=1)))) for q, f in filtered.items()}
-    fig = new_figure(11.0, 4.5)
-    ax_t, ax_y = fig.subplots(1, 2, width_ratios=(1.6, 1))
+    fig = new_figure(15.0, 4.5)
+    ax_t, ax_y, ax_f = fig.subplots(1, 3, width_ratios=(1.6, 0.8, 1.2))
     frames = np.arange(len(measured))
     ax_t.plot(frames, measured[:, 0], "o", color="gold", ms=4, label="spiral target (before filter)")
     for q, f in filtered.items():
@@ -236,6 +245,20 @@ def fig6_4_kalman(out_dir: Path, seed: int = 0) -> FigureResult:
     ax_y.set_xlabel("frame")
     ax_y.set_ylabel("heading [deg]")
     ax_y.set_title("heading sweep of the copter")
+    # The thesis's own view: the frame after the largest jump, before (yellow) and after (green) the filter,
+    # and how the filtered target reaches the new one over the next frames (red).
+    steps = np.linalg.norm(np.diff(measured, axis=0), axis=1)
+    jump = int(np.nanargmax(steps)) + 1
+    shown = filtered[KALMAN_SHOWN_Q_PX2]
+    ax_f.imshow(binary_depth(_planning_depth(depths[jump])), cmap="gray", vmin=0, vmax=255)
+    for later in shown[jump + 1 : jump + 1 + KALMAN_REACH_FRAMES]:
+        _draw_rect(ax_f, _centred_rect(later, THESIS_RECT_WH), "red", lw=1.0)
+    _draw_rect(ax_f, _centred_rect(measured[jump], THESIS_RECT_WH), "gold")
+    _draw_rect(ax_f, _centred_rect(shown[jump], THESIS_RECT_WH), "lime")
+    ax_f.set_title(
+        f"frame {jump}: before (yellow), after Q = {KALMAN_SHOWN_Q_PX2:g} (green), reaching (red)", fontsize=8
+    )
+    ax_f.set_axis_off()
     path = save_figure(fig, out_dir / "fig6_4_kalman.png")
     data: dict[str, object] = {"yaw_deg": yaws, "measured_px": measured}
     data.update({f"filtered_q{q:g}_px": f for q, f in filtered.items()})
