@@ -12,6 +12,7 @@ import numpy as np
 
 import falter_gym  # noqa: F401  (registers the environments)
 from falter_gym.agents import cli as agents_cli
+from falter_gym.figures import cli as figures_cli
 from falter_gym.video import VideoWriter
 
 
@@ -132,6 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.set_defaults(func=cmd_expert)
     agents_cli.add_parsers(sub)
+    figures_cli.add_parser(sub)
     return parser
 
 
