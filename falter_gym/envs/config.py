@@ -44,6 +44,14 @@ class EnvConfig:
     max_yaw_rate: float = param(1.0, "action scale for the yaw-rate set-point [rad/s]", low=0.05, high=10.0)
     goal_radius: float = param(0.5, "success when the horizontal distance to the goal is below this [m]", low=0.05)
     route_lookahead: float = param(1.0, "distance of the route waypoint ahead along the route [m]", low=0.1)
+    rgb_segmentation: bool = param(
+        False,
+        "ground truth for perception: build one pybullet body per obstacle with visual shapes so that "
+        "FalterEnv.ground_truth() can render an RGB frame and a segmentation mask from the Kinect's pose "
+        "(costs time; off for training)",
+    )
+    rgb_width: int = param(320, "ground_truth() image width [px] (Kinect RGB is 640)", low=8, high=1280)
+    rgb_height: int = param(240, "ground_truth() image height [px] (Kinect RGB is 480)", low=6, high=960)
     physics_hz: int = param(240, "physics rate [Hz]", low=60, high=2000)
     agent_hz: int = param(15, "agent rate = depth frame rate [Hz] (ch. 4.2)", low=1, high=240)
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +20,8 @@ from falter_gym.envs.config import EnvConfig, load_env_config
 from falter_gym.envs.generation import generate_corridor, generate_rooms, world_from_png, world_from_text
 from falter_gym.envs.quadrotor import Kinematics, Quadrotor
 from falter_gym.envs.route import Route
-from falter_gym.envs.scene import Scene
-from falter_gym.envs.sensor import DepthSensor, RayCastBackend, TinyRendererBackend
+from falter_gym.envs.scene import LABEL_NONE, Scene
+from falter_gym.envs.sensor import DepthSensor, RayCastBackend, TinyRendererBackend, clamp_depth
 from falter_gym.envs.vehicle import load_vehicle
 from falter_gym.envs.world import World
 
@@ -43,6 +45,23 @@ STATE_FIELDS: tuple[str, ...] = (
 )
 _STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15, 3.15], dtype=np.float32)
 _STATE_LOW = -_STATE_LIMITS
+
+
+@dataclass(frozen=True)
+class GroundTruthFrame:
+    """What :meth:`FalterEnv.ground_truth` renders from the Kinect's pose (all ``(H, W)`` =
+    ``(rgb_height, rgb_width)``, row 0 at the top, same pixel grid in every array).
+
+    Attributes:
+        rgb: ``(H, W, 3)`` uint8 colour image (TinyRenderer, obstacles in their world colours).
+        depth_m: clamped z-depth [m] of the same render, as the Kinect model clamps it ([0.9, 3.0] m).
+        labels: int32 segmentation: clutter obstacle id (>= 0, ``World.obstacles``), ``LABEL_WALL``
+            (-1) or ``LABEL_NONE`` (-2: floor, ceiling, the copter, nothing within ``max_range``).
+    """
+
+    rgb: np.ndarray
+    depth_m: np.ndarray
+    labels: np.ndarray
 
 
 class FalterEnv(gym.Env):
@@ -114,6 +133,13 @@ class FalterEnv(gym.Env):
     occupancy inflated by the guard radius, m), `position` (m), `yaw` (rad), `velocity` (m/s),
     `route_remaining` (m), `progress` (m along the route), `world_seed`.
 
+    ## Ground truth for perception
+
+    With `rgb_segmentation=True` (off by default: it creates visual shapes and one body per obstacle),
+    `env.unwrapped.ground_truth()` renders a `GroundTruthFrame` (RGB, clamped depth [m], per-pixel
+    obstacle id) at `rgb_width` x `rgb_height` from the pose of the last depth frame. Obstacle colours
+    (`World.obstacles[i].color`) come from the world RNG, so they are fixed by the seed.
+
     ## Arguments
 
     ```python
@@ -152,7 +178,7 @@ class FalterEnv(gym.Env):
         self.client = pb.connect(pb.GUI if render_mode == "human" else pb.DIRECT)
         self._set_physics()
         # Visual shapes only where something renders them (the ray-cast backend and physics need none).
-        visuals = render_mode is not None or self.cfg.depth_backend == "tiny"
+        visuals = render_mode is not None or self.cfg.depth_backend == "tiny" or self.cfg.rgb_segmentation
         if not visuals:
             # Without a renderer pybullet also skips turning every new body's shapes into TinyRenderer
             # meshes, which is most of the cost of creating a body (0.4 -> 0.1 ms for a cylinder).
@@ -161,10 +187,17 @@ class FalterEnv(gym.Env):
                 pb.unloadPlugin(renderer, physicsClientId=self.client)
         self.copter = Quadrotor(self.client, self.vehicle, 1.0 / self.cfg.physics_hz, visuals=visuals)
         self.scene = Scene(
-            self.client, visuals=visuals, probe_cylinder=(self.vehicle.guard_radius, self.vehicle.body_height)
+            self.client,
+            visuals=visuals,
+            probe_cylinder=(self.vehicle.guard_radius, self.vehicle.body_height),
+            per_obstacle_bodies=self.cfg.rgb_segmentation,
         )
         backend = RayCastBackend(s) if self.cfg.depth_backend == "raycast" else TinyRendererBackend(self.client, s)
         self.sensor = DepthSensor(s, backend)
+        self._truth_camera: TinyRendererBackend | None = None
+        if self.cfg.rgb_segmentation:
+            truth_cfg = dataclasses.replace(s, width=self.cfg.rgb_width, height=self.cfg.rgb_height, noise=False)
+            self._truth_camera = TinyRendererBackend(self.client, truth_cfg)
         self._fixed_world: World | None = self._load_fixed_world()
         self.world: World | None = None
         self.route: Route | None = None
@@ -324,6 +357,36 @@ class FalterEnv(gym.Env):
         origin, rot = self.camera_pose(self._kin)
         self.sensor.capture(origin, rot, self._sensor_rng)
         return {"depth": self.sensor.depth_u8()[None], "state": self._state()}
+
+    def ground_truth(self) -> GroundTruthFrame:
+        """RGB frame, clamped depth [m] and segmentation labels from the pose of the last depth frame
+        (see :class:`GroundTruthFrame`); needs ``rgb_segmentation=True``."""
+        if self._truth_camera is None:
+            raise RuntimeError("ground_truth() needs the env option rgb_segmentation=True")
+        if self.world is None:
+            raise RuntimeError("call reset() before ground_truth()")
+        cam = self._truth_camera
+        origin, rot = self.camera_pose(self._kin)
+        w, h = cam.cfg.width, cam.cfg.height
+        _, _, rgba, buf, seg = pb.getCameraImage(
+            w,
+            h,
+            viewMatrix=cam.view_matrix(origin, rot),
+            projectionMatrix=cam.projection,
+            shadow=0,
+            renderer=pb.ER_TINY_RENDERER,
+            physicsClientId=self.client,
+        )
+        rgb = np.ascontiguousarray(np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[..., :3])
+        depth_m = clamp_depth(cam.z_depth(buf), cam.cfg)
+        seg = np.asarray(seg, dtype=np.int64).reshape(h, w)
+        bodies = self.scene.body_labels
+        lut = np.full(max(bodies, default=0) + 2, LABEL_NONE, dtype=np.int32)  # index body + 1 (-1 = nothing)
+        for body, label in bodies.items():
+            lut[body + 1] = label
+        inside = (seg >= -1) & (seg < len(lut) - 1)
+        labels = np.where(inside, lut[np.clip(seg + 1, 0, len(lut) - 1)], LABEL_NONE).astype(np.int32)
+        return GroundTruthFrame(rgb, depth_m, labels)
 
     def _state(self) -> np.ndarray:
         assert self.world is not None and self.route is not None

@@ -37,6 +37,10 @@ from falter_gym.envs.proximity import ProximityFilter
 from falter_gym.envs.world import World
 
 _STRUCTURE_COLORS = {Kind.WALL: WALL_COLOR, Kind.FLOOR: FLOOR_COLOR, Kind.CEILING: CEILING_COLOR}
+#: Segmentation labels of :attr:`Scene.body_labels` besides clutter obstacle ids (which are >= 0).
+LABEL_WALL = -1
+#: Floor, ceiling, the copter and empty space.
+LABEL_NONE = -2
 #: Most children pybullet accepts in one collision / visual shape array.
 MAX_CHILDREN = 16
 #: Bullet's ``gContactBreakingThreshold``; with the collision dispatcher's relative threshold (its
@@ -65,18 +69,32 @@ class Scene:
             ``render()``; physics and the ray-cast depth backend need none).
         probe_cylinder: ``(radius, height)`` [m] of the upright collision cylinder of the body whose
             contacts :meth:`touching` reports (the copter).
+        per_obstacle_bodies: pack each clutter obstacle's primitives (and the walls, and floor plus
+            ceiling) into bodies of their own, so that a segmentation mask's body id names the obstacle
+            (:attr:`body_labels`); otherwise primitives are packed in order, fewest bodies. Contacts
+            (:meth:`touching`) do not depend on the packing.
 
     Attributes:
         body_ids: pybullet body ids of the compound bodies holding the world's primitives.
+        body_labels: body id -> obstacle id (>= 0), :data:`LABEL_WALL` or :data:`LABEL_NONE` (floor and
+            ceiling; with ``per_obstacle_bodies=False`` every body reads :data:`LABEL_NONE`).
     """
 
-    def __init__(self, client: int, visuals: bool = True, probe_cylinder: tuple[float, float] = (0.38, 0.25)) -> None:
+    def __init__(
+        self,
+        client: int,
+        visuals: bool = True,
+        probe_cylinder: tuple[float, float] = (0.38, 0.25),
+        per_obstacle_bodies: bool = False,
+    ) -> None:
         self.client = client
         self.visuals = visuals
+        self.per_obstacle_bodies = per_obstacle_bodies
         radius, height = probe_cylinder
         self.probe_bound = math.hypot(radius, height / 2.0)  # bounding-sphere radius [m]
         self.probe_threshold = float(contact_threshold_cylinder(radius, height / 2.0))
         self.body_ids: list[int] = []
+        self.body_labels: dict[int, int] = {}
         self.world: World | None = None
         self._children: list[dict] = []  # per primitive: pybullet shape arguments, pose, contact threshold
         self._filter: ProximityFilter | None = None
@@ -91,6 +109,7 @@ class Scene:
     def forget(self) -> None:
         """Drop the bodies and shapes without removing anything (after ``pb.resetSimulation``)."""
         self.body_ids = []
+        self.body_labels = {}
         self.world = None
         self._children = []
         self._filter = None
@@ -105,8 +124,10 @@ class Scene:
         cyl_thr = np.minimum(
             contact_threshold_cylinder(prims.cylinders[:, 3], prims.cylinders[:, 4]), self.probe_threshold
         )
-        children = []
+        children: list[dict] = []
+        labels: list[int] = []  # per child: its segmentation label
         for row, kind, oid, thr in zip(prims.boxes.tolist(), prims.box_kinds, prims.box_ids, box_thr.tolist()):
+            labels.append(oid if oid >= 0 else LABEL_WALL if kind is Kind.WALL else LABEL_NONE)
             children.append(
                 {
                     "type": pb.GEOM_BOX,
@@ -119,7 +140,10 @@ class Scene:
                     "threshold": thr,
                 }
             )
-        for row, oid, thr in zip(prims.cylinders.tolist(), prims.cylinder_ids, cyl_thr.tolist()):
+        for row, kind, oid, thr in zip(
+            prims.cylinders.tolist(), prims.cylinder_kinds, prims.cylinder_ids, cyl_thr.tolist()
+        ):
+            labels.append(oid if oid >= 0 else LABEL_WALL if kind is Kind.WALL else LABEL_NONE)
             children.append(
                 {
                     "type": pb.GEOM_CYLINDER,
@@ -132,35 +156,46 @@ class Scene:
                     "threshold": thr,
                 }
             )
-        c = self.client
-        for lo in range(0, len(children), MAX_CHILDREN):
-            part = children[lo : lo + MAX_CHILDREN]
-            shape_args = {
-                "shapeTypes": [ch["type"] for ch in part],
-                "halfExtents": [ch["half_extents"] for ch in part],
-                "radii": [ch["radius"] for ch in part],
-                "lengths": [ch["length"] for ch in part],
-                "physicsClientId": c,
-            }
-            col = pb.createCollisionShapeArray(
-                collisionFramePositions=[ch["position"] for ch in part],
-                collisionFrameOrientations=[ch["orientation"] for ch in part],
-                **shape_args,
-            )
-            vis = -1
-            if self.visuals:
-                vis = pb.createVisualShapeArray(
-                    rgbaColors=[ch["rgba"] for ch in part],
-                    visualFramePositions=[ch["position"] for ch in part],
-                    visualFrameOrientations=[ch["orientation"] for ch in part],
-                    **shape_args,
-                )
-            body = pb.createMultiBody(0.0, col, vis, [0.0, 0.0, 0.0], useMaximalCoordinates=True, physicsClientId=c)
-            self.body_ids.append(body)
+        if self.per_obstacle_bodies:
+            groups: dict[int, list[dict]] = {}
+            for ch, label in zip(children, labels):
+                groups.setdefault(label, []).append(ch)
+        else:
+            groups = {LABEL_NONE: children}
+        for label, members in groups.items():
+            for lo in range(0, len(members), MAX_CHILDREN):
+                body = self._create_body(members[lo : lo + MAX_CHILDREN])
+                self.body_ids.append(body)
+                self.body_labels[body] = label
         self._children = children
         reach = self.probe_bound + _FILTER_SLACK
         self._filter = ProximityFilter(prims.boxes, prims.cylinders, box_thr + reach, cyl_thr + reach)
         self.world = world
+
+    def _create_body(self, part: list[dict]) -> int:
+        """One static compound body of at most :data:`MAX_CHILDREN` children; returns its body id."""
+        c = self.client
+        shape_args = {
+            "shapeTypes": [ch["type"] for ch in part],
+            "halfExtents": [ch["half_extents"] for ch in part],
+            "radii": [ch["radius"] for ch in part],
+            "lengths": [ch["length"] for ch in part],
+            "physicsClientId": c,
+        }
+        col = pb.createCollisionShapeArray(
+            collisionFramePositions=[ch["position"] for ch in part],
+            collisionFrameOrientations=[ch["orientation"] for ch in part],
+            **shape_args,
+        )
+        vis = -1
+        if self.visuals:
+            vis = pb.createVisualShapeArray(
+                rgbaColors=[ch["rgba"] for ch in part],
+                visualFramePositions=[ch["position"] for ch in part],
+                visualFrameOrientations=[ch["orientation"] for ch in part],
+                **shape_args,
+            )
+        return pb.createMultiBody(0.0, col, vis, [0.0, 0.0, 0.0], useMaximalCoordinates=True, physicsClientId=c)
 
     def touching(self, body: int, position: tuple[float, float, float]) -> bool:
         """Whether Bullet would report a contact between ``body`` (the probe cylinder, centred at

@@ -141,7 +141,12 @@ class TinyRendererBackend:
             flags=pb.ER_NO_SEGMENTATION_MASK,
             physicsClientId=self.client,
         )
-        buf = np.asarray(buf, dtype=np.float64).reshape(cfg.height, cfg.width)
+        return self.z_depth(buf)
+
+    def z_depth(self, buf: np.ndarray | tuple[float, ...]) -> np.ndarray:
+        """``getCameraImage``'s depth buffer (this projection) -> raw z-depth ``(H, W)`` [m], ``inf`` where
+        nothing was drawn (beyond ``max_range``)."""
+        buf = np.asarray(buf, dtype=np.float64).reshape(self.cfg.height, self.cfg.width)
         n, f = self.near, self.far
         z = f * n / (f - (f - n) * buf)
         return np.where(buf >= 1.0 - 1e-7, np.inf, z)
