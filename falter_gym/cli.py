@@ -156,6 +156,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--offset", type=int, default=0, help="skip this many seeds of the split")
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.set_defaults(func=cmd_expert)
+    from falter_gym.perception.bench import add_parser as add_perception_bench
+
+    add_perception_bench(sub)
     return parser
 
 

@@ -48,9 +48,9 @@ class HsvRange:
         return cv2.inRange(hsv, (h0, s0, v0), (HUE_PERIOD - 1, s1, v1)) | cv2.inRange(hsv, (0, s0, v0), (h1, s1, v1))
 
 
-#: The tracked red (RGB 0.9, 0.1, 0.1 = hue 0): +/- 10 hue steps (20 deg), saturated (> 100) and not dark
+#: The tracked red (RGB 0.9, 0.1, 0.1 = hue 0): +/- 8 hue steps (16 deg; the brown 0.55, 0.35, 0.2 is at 13), saturated (> 100) and not dark
 #: (> 50), which keeps shaded faces of a red obstacle and rejects the grey walls, floor and the brown.
-TRACKED_RED = HsvRange((170, 100, 50), (10, 255, 255))
+TRACKED_RED = HsvRange((172, 100, 50), (8, 255, 255))
 #: Smallest colour region [px] kept (specks along anti-aliased edges are smaller).
 DEFAULT_MIN_COLOUR_AREA = 80
 
