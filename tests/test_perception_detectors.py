@@ -167,3 +167,16 @@ def test_tracked_red_is_the_first_obstacle_colour():
 
     hits = [bool(TRACKED_RED.mask(cv2.cvtColor(rgb8(c), cv2.COLOR_RGB2HSV)).all()) for c in OBSTACLE_COLORS]
     assert hits == [True] + [False] * (len(OBSTACLE_COLORS) - 1)
+
+
+def test_contours_keep_only_outer_boundaries_where_edges_keep_every_chain():
+    """A closed frame with a square inside: two edge chains, but one outer contour (RETR_EXTERNAL)."""
+    gray = np.full((H, W), 30, np.uint8)
+    outer, inner = (20, 10, 100, 90), (55, 40, 30, 30)
+    paint(gray, outer, 220)
+    paint(gray, (30, 20, 80, 70), 30)
+    paint(gray, inner, 220)
+    edge_boxes = [d.box for d in detect_edges(gray)]
+    contour_boxes = [d.box for d in detect_contours(gray)]
+    assert len(contour_boxes) == 1 and iou(contour_boxes[0], outer) > 0.9
+    assert any(iou(b, inner) > 0.8 for b in edge_boxes) and any(iou(b, outer) > 0.9 for b in edge_boxes)

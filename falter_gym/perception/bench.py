@@ -29,7 +29,15 @@ from falter_gym.perception.contours import detect_contours
 from falter_gym.perception.detection import Detection
 from falter_gym.perception.edges import detect_edges
 from falter_gym.perception.haar import DEFAULT_CASCADE, detect_haar
-from falter_gym.perception.metrics import DEFAULT_IOU_THRESHOLD, DEFAULT_MIN_TRUE_AREA, Counts, match, true_objects
+from falter_gym.perception.metrics import (
+    DEFAULT_IOU_THRESHOLD,
+    DEFAULT_MIN_TRUE_AREA,
+    LABEL_WALL,
+    Counts,
+    TrueObject,
+    assign,
+    true_objects,
+)
 
 #: First seed of the held-out split (DESIGN.md "Episodes").
 HELD_OUT_SEED = 1_000_000
@@ -47,11 +55,14 @@ TABLE_COLUMNS = ("technique", "stream", "precision", "recall", "F1", "FP/frame",
 #: Figure size [inch] and resolution [dot/inch] of the panel.
 PANEL_SIZE_IN, PANEL_DPI = (17.0, 6.4), 90
 PANEL_COLUMNS = 5
+#: Groups of true objects whose recall the report also lists.
+RECALL_GROUPS = ("walls", "clutter", "clutter of the tracked colour")
 
 
 @dataclass(frozen=True)
 class Frame:
-    """One sampled frame: RGB ``(H, W, 3)`` uint8, depth [m] and its 8-bit image, labels, where from."""
+    """One sampled frame: RGB ``(H, W, 3)`` uint8, depth [m] and its 8-bit image, labels, where from, and
+    the obstacle ids painted in the colour the colour technique tracks."""
 
     rgb: np.ndarray
     depth_m: np.ndarray
@@ -59,6 +70,14 @@ class Frame:
     labels: np.ndarray
     seed: int
     step: int
+    tracked: frozenset[int] = frozenset()
+
+
+def groups_of(obj: TrueObject, frame: Frame) -> list[str]:
+    """The :data:`RECALL_GROUPS` a true object belongs to."""
+    if obj.label == LABEL_WALL:
+        return [RECALL_GROUPS[0]]
+    return [RECALL_GROUPS[1]] + ([RECALL_GROUPS[2]] if obj.label in frame.tracked else [])
 
 
 @dataclass(frozen=True)
@@ -98,6 +117,7 @@ def collect_frames(
     """``n_frames`` ground-truth frames, every ``every``-th step of expert-flown episodes with seeds
     ``first_seed, first_seed + 1, ...``, at most ``per_episode`` from each; ``size`` ``(W, H)`` [px]."""
     from falter_gym.baselines import FalterExpert
+    from falter_gym.envs.generation import OBSTACLE_COLORS
     from falter_gym.envs.sensor import encode_depth
 
     for name, value in (("n_frames", n_frames), ("every", every), ("per_episode", per_episode)):
@@ -112,6 +132,7 @@ def collect_frames(
     try:
         while len(frames) < n_frames:
             obs, _ = env.reset(seed=seed)
+            tracked = frozenset(o.obstacle_id for o in base.world.obstacles if o.color == OBSTACLE_COLORS[0])
             state, start, done, step, taken = None, np.array([True]), False, 0, 0
             while not done and taken < per_episode and len(frames) < n_frames:
                 action, state = expert.predict(obs, state, start)
@@ -121,7 +142,7 @@ def collect_frames(
                 if step % every == 0:
                     gt = base.ground_truth()
                     u8 = encode_depth(gt.depth_m, sensor.min_depth, sensor.max_depth)
-                    frames.append(Frame(gt.rgb, gt.depth_m, u8, gt.labels, seed, step))
+                    frames.append(Frame(gt.rgb, gt.depth_m, u8, gt.labels, seed, step, tracked))
                     taken += 1
             seed += 1
     finally:
@@ -131,12 +152,14 @@ def collect_frames(
 
 @dataclass
 class Result:
-    """One technique's totals over the frames; ``detections`` per frame (for the panel)."""
+    """One technique's totals over the frames; ``detections`` per frame (for the panel); ``found``: per
+    recall group, ``[matched, total]`` true objects."""
 
     technique: Technique
     counts: Counts = field(default_factory=Counts)
     seconds: float = 0.0
     detections: list[list[Detection]] = field(default_factory=list)
+    found: dict[str, list[int]] = field(default_factory=lambda: {g: [0, 0] for g in RECALL_GROUPS})
 
     @property
     def ms_per_frame(self) -> float:
@@ -166,9 +189,14 @@ def evaluate(
             dets = tech.detect(frame)
             res.seconds += time.perf_counter() - t0
             res.detections.append(dets)
-            res.counts += match(
+            counts, matched = assign(
                 [d.box for d in dets], [t.box for t in targets], [t.box for t in ignored], iou_threshold
             )
+            res.counts += counts
+            for obj, hit in zip(targets, matched):
+                for group in groups_of(obj, frame):
+                    res.found[group][0] += int(hit)
+                    res.found[group][1] += 1
         results.append(res)
     return results
 
@@ -199,6 +227,17 @@ def markdown_table(results: Sequence[Result]) -> str:
     """Results as a Markdown table."""
     lines = ["| " + " | ".join(TABLE_COLUMNS) + " |", "|" + "---|" * len(TABLE_COLUMNS)]
     lines += ["| " + " | ".join(row) + " |" for row in table_rows(results)]
+    return "\n".join(lines)
+
+
+def recall_table(results: Sequence[Result]) -> str:
+    """Recall per :data:`RECALL_GROUPS` as a Markdown table (matched / total true objects)."""
+    totals = results[0].found if results else {g: [0, 0] for g in RECALL_GROUPS}
+    head = ["technique", "stream"] + [f"{g} ({totals[g][1]})" for g in RECALL_GROUPS]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in results:
+        cells = [f"{m / n:.3f}" if n else "-" for m, n in (r.found[g] for g in RECALL_GROUPS)]
+        lines.append("| " + " | ".join([r.technique.name, r.technique.stream, *cells]) + " |")
     return "\n".join(lines)
 
 
@@ -283,6 +322,11 @@ Parameters are the modules' documented defaults (Canny threshold 100 after the 5
 HSV range of the tracked red, Haar cascade `{DEFAULT_CASCADE}`).
 
 {markdown_table(results)}
+
+Recall by kind of true object (in brackets: how many over all frames). The colour technique tracks one
+colour (ch. 5.6: "constrained to the detection of one color at a time"); its last column is its fair test.
+
+{recall_table(results)}
 
 Ranking by F1: {ranking}. Best: **{best.technique.name} ({best.technique.stream})**.
 

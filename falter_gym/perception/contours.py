@@ -3,6 +3,9 @@ contours (``cv2.findContours``, outermost only) and a bounding rectangle around 
 
 The thesis's "active contours" are OpenCV's contour following on the edge map, not snakes: broken
 edges give several contours per object (the failure fig. 5.13 shows), which the measured table keeps.
+Only outer contours are kept (``RETR_EXTERNAL``): the border of an edge chain has the chain's bounding
+box, so the boxes equal :func:`~falter_gym.perception.edges.detect_edges`' except that chains inside a
+closed chain are dropped (and ``area`` is the enclosed area, not the chain's pixel count).
 """
 
 from __future__ import annotations

@@ -131,6 +131,16 @@ def match(
 ) -> Counts:
     """Counts of one frame: greedy one-to-one matching by descending IoU >= ``iou_threshold``; an unmatched
     detection with IoU >= ``iou_threshold`` against an ``ignored`` box is not counted."""
+    return assign(detections, targets, ignored, iou_threshold)[0]
+
+
+def assign(
+    detections: Sequence[Box],
+    targets: Sequence[Box],
+    ignored: Sequence[Box] = (),
+    iou_threshold: float = DEFAULT_IOU_THRESHOLD,
+) -> tuple[Counts, list[bool]]:
+    """:func:`match`'s counts and, per target, whether a detection matched it."""
     if not 0.0 < iou_threshold <= 1.0:
         raise ValueError(f"iou_threshold must be in (0, 1], got {iou_threshold}")
     m = iou_matrix(detections, targets)
@@ -149,4 +159,4 @@ def match(
         rest = [detections[i] for i in sorted(free_d)]
         near_ignored = iou_matrix(rest, ignored)
         fp = int((~(near_ignored >= iou_threshold).any(axis=1)).sum()) if len(ignored) else len(rest)
-    return Counts(tp, fp, len(free_t))
+    return Counts(tp, fp, len(free_t)), [j not in free_t for j in range(len(targets))]
