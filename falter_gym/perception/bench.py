@@ -53,7 +53,7 @@ DEFAULT_FIGURE = "docs/figures/perception_panel.png"
 #: Columns of the report's table, in order.
 TABLE_COLUMNS = ("technique", "stream", "precision", "recall", "F1", "FP/frame", "ms/frame", "TP", "FP", "FN")
 #: Figure size [inch] and resolution [dot/inch] of the panel.
-PANEL_SIZE_IN, PANEL_DPI = (17.0, 6.4), 90
+PANEL_SIZE_IN, PANEL_DPI = (20.0, 7.6), 90
 PANEL_COLUMNS = 5
 #: Groups of true objects whose recall the report also lists.
 RECALL_GROUPS = ("walls", "clutter", "clutter of the tracked colour")
@@ -272,25 +272,29 @@ def panel_png(frames: Sequence[Frame], results: Sequence[Result], index: int) ->
     from matplotlib.patches import Rectangle
 
     frame = frames[index]
-    targets, _ = true_objects(frame.labels, frame.depth_m)
-    panels: list[tuple[str, np.ndarray, list[tuple[int, int, int, int]], str]] = [
-        ("ground truth (RGB)", frame.rgb, [t.box for t in targets], "lime"),
-        ("ground truth (depth < 3 m)", frame.depth_u8, [t.box for t in targets], "lime"),
+    targets, ignored = true_objects(frame.labels, frame.depth_m)
+    truth = [(t.box, "lime", "-") for t in targets] + [(t.box, "yellow", "--") for t in ignored]
+    panels: list[tuple[str, np.ndarray, list[tuple[tuple[int, int, int, int], str, str]]]] = [
+        (f"ground truth (RGB): {len(targets)}, ignored (dashed) {len(ignored)}", frame.rgb, truth),
+        ("ground truth (depth, dark = near)", frame.depth_u8, truth),
     ]
     for r in results:
         image = frame.rgb if r.technique.stream == "RGB" else frame.depth_u8
-        panels.append(
-            (f"{r.technique.name} ({r.technique.stream})", image, [d.box for d in r.detections[index]], "red")
-        )
+        boxes = [(d.box, "red", "-") for d in r.detections[index]]
+        panels.append((f"{r.technique.name} ({r.technique.stream}): {len(boxes)}", image, boxes))
     n_rows = -(-len(panels) // PANEL_COLUMNS)
     fig, axes = plt.subplots(n_rows, PANEL_COLUMNS, figsize=PANEL_SIZE_IN, squeeze=False)
     for ax in axes.ravel():
         ax.axis("off")
-    for ax, (title, image, boxes, colour) in zip(axes.ravel(), panels):
+    for ax, (title, image, boxes) in zip(axes.ravel(), panels):
         ax.imshow(image, cmap="gray", vmin=0, vmax=255)
-        for x, y, w, h in boxes:
-            ax.add_patch(Rectangle((x - 0.5, y - 0.5), w, h, fill=False, edgecolor=colour, linewidth=1.5))
-        ax.set_title(f"{title}: {len(boxes)}", fontsize=10)
+        for (x, y, w, h), colour, style in boxes:
+            ax.add_patch(
+                Rectangle((x - 0.5, y - 0.5), w, h, fill=False, edgecolor=colour, linestyle=style, linewidth=1.5)
+            )
+        ax.set_xlim(-0.5, image.shape[1] - 0.5)
+        ax.set_ylim(image.shape[0] - 0.5, -0.5)
+        ax.set_title(title, fontsize=10)
     fig.suptitle(f"Object detection review (thesis fig. 5.16), seed {frame.seed} step {frame.step}", fontsize=12)
     fig.tight_layout()
     buf = io.BytesIO()
