@@ -168,3 +168,9 @@ def test_true_objects_split_walls_into_regions_and_drop_specks():
     assert [t.label for t in ignored] == []
     with pytest.raises(ValueError, match="one shape"):
         true_objects(labels, depth[:10])
+
+
+@pytest.mark.parametrize(("field", "value"), [("rgb_width", 2), ("rgb_height", 5000), ("rgb_segmentation", "yes")])
+def test_ground_truth_options_are_validated(field, value):
+    with pytest.raises(ValueError, match=field):
+        gym.make("falter_gym/Rooms-v0", **{field: value})

@@ -36,6 +36,7 @@ from falter_gym.perception.metrics import (
     Counts,
     TrueObject,
     assign,
+    miss_kind,
     true_objects,
 )
 
@@ -160,6 +161,7 @@ class Result:
     seconds: float = 0.0
     detections: list[list[Detection]] = field(default_factory=list)
     found: dict[str, list[int]] = field(default_factory=lambda: {g: [0, 0] for g in RECALL_GROUPS})
+    missed: dict[str, int] = field(default_factory=lambda: {"merged": 0, "split": 0})
 
     @property
     def ms_per_frame(self) -> float:
@@ -197,6 +199,9 @@ def evaluate(
                 for group in groups_of(obj, frame):
                     res.found[group][0] += int(hit)
                     res.found[group][1] += 1
+                why = None if hit else miss_kind(obj.box, [d.box for d in dets])
+                if why is not None:
+                    res.missed[why] += 1
         results.append(res)
     return results
 
@@ -234,9 +239,11 @@ def recall_table(results: Sequence[Result]) -> str:
     """Recall per :data:`RECALL_GROUPS` as a Markdown table (matched / total true objects)."""
     totals = results[0].found if results else {g: [0, 0] for g in RECALL_GROUPS}
     head = ["technique", "stream"] + [f"{g} ({totals[g][1]})" for g in RECALL_GROUPS]
+    head += ["missed: merged", "missed: split"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in results:
         cells = [f"{m / n:.3f}" if n else "-" for m, n in (r.found[g] for g in RECALL_GROUPS)]
+        cells += [str(r.missed["merged"]), str(r.missed["split"])]
         lines.append("| " + " | ".join([r.technique.name, r.technique.stream, *cells]) + " |")
     return "\n".join(lines)
 
@@ -303,7 +310,68 @@ def panel_png(frames: Sequence[Frame], results: Sequence[Result], index: int) ->
     return buf.getvalue()
 
 
-def report(results: Sequence[Result], frames: Sequence[Frame], command: str, figure: str) -> str:
+def _agrees(holds: bool) -> str:
+    return "agrees" if holds else "does **not** agree"
+
+
+def against_thesis(results: Sequence[Result], cascade: str = DEFAULT_CASCADE) -> str:
+    """Markdown bullets that hold the measured table against ch. 5.6's conclusions; every number and
+    every verdict is computed from ``results``."""
+    by = {(r.technique.name, r.technique.stream): r for r in results}
+    best = max(results, key=lambda r: r.counts.f1)
+    lines = []
+    blobs = by.get(("blobs", "depth"))
+    blob_f1 = blobs.counts.f1 if blobs is not None else 0.0
+    if blobs is not None:
+        others = max((r.counts.f1 for r in results if r is not blobs), default=0.0)
+        lines.append(
+            f"- *Blob detection on depth fits best*: F1 {blob_f1:.3f} against at most {others:.3f} for the "
+            f"others — {_agrees(best is blobs)}."
+        )
+        fn = blobs.counts.fn
+        lines.append(
+            f"- Where blobs fall short: they miss {fn} of {blobs.counts.tp + fn} true objects, "
+            f"{blobs.missed['merged']} of them merged into a larger blob (obstacles touching each other or a wall "
+            f"in the image join in the binary depth image), and raise {blobs.fp_per_frame:.2f} false positives "
+            "per frame."
+        )
+    colour = by.get(("colour (HSV)", "RGB"))
+    if colour is not None:
+        m, n = colour.found[RECALL_GROUPS[2]]
+        tracked = m / n if n else 0.0
+        lines.append(
+            f"- *Colour detection is effective, but for one colour at a time*: precision "
+            f"{colour.counts.precision:.3f}, recall {tracked:.3f} on obstacles of the tracked colour but "
+            f"{colour.counts.recall:.3f} on all true objects — {_agrees(tracked > colour.counts.recall)}."
+        )
+    haar = [r for r in results if r.technique.name == "Haar cascade"]
+    if haar:
+        recalls = ", ".join(f"{r.technique.stream} {r.counts.recall:.3f}" for r in haar)
+        lines.append(
+            f"- *The bundled Haar cascades detect human features, not obstacles*: recall {recalls} with "
+            f"`{cascade}` (nothing trained; see `falter_gym/perception/haar.py`) — "
+            f"{_agrees(max(r.counts.f1 for r in haar) < blob_f1)}."
+        )
+    edges = [r for r in results if r.technique.name in ("Canny edges", "contours")]
+    if edges:
+        split = sum(r.missed["split"] for r in edges)
+        f1 = {
+            stream: max((r.counts.f1 for r in edges if r.technique.stream == stream), default=0.0)
+            for stream in ("RGB", "depth")
+        }
+        lines.append(
+            f"- *Edges and contours give unacceptable results* (ch. 5.4): F1 at most {max(f1.values()):.3f}, up to "
+            f"{max(r.fp_per_frame for r in edges):.2f} false positives per frame, {split} misses where several "
+            f"broken pieces lie inside one object (fig. 5.13) — {_agrees(max(f1.values()) < blob_f1)}. "
+            f"*Contours on depth are better than on RGB*: F1 {f1['depth']:.3f} vs {f1['RGB']:.3f} — "
+            f"{_agrees(f1['depth'] > f1['RGB'])}."
+        )
+    return "\n".join(lines)
+
+
+def report(
+    results: Sequence[Result], frames: Sequence[Frame], command: str, figure: str, cascade: str = DEFAULT_CASCADE
+) -> str:
     """The Markdown report: how it was made, the table, the figure and the ranking by F1."""
     ranked = sorted(results, key=lambda r: r.counts.f1, reverse=True)
     best = ranked[0]
@@ -323,7 +391,7 @@ the planner) is a true object, boxed by those pixels; objects seen only farther 
 (one-to-one, greedy). "depth" is the clamped depth as an 8-bit image (0.9 m -> 0, 3.0 m -> 255);
 blobs run on the binary depth image. ms/frame: one detector call on one frame, CPU, shared machine.
 Parameters are the modules' documented defaults (Canny threshold 100 after the 5x5 Gaussian of eq. 5.1,
-HSV range of the tracked red, Haar cascade `{DEFAULT_CASCADE}`).
+HSV range of the tracked red, Haar cascade `{cascade}`).
 
 {markdown_table(results)}
 
@@ -333,6 +401,10 @@ colour (ch. 5.6: "constrained to the detection of one color at a time"); its las
 {recall_table(results)}
 
 Ranking by F1: {ranking}. Best: **{best.technique.name} ({best.technique.stream})**.
+
+Against the thesis's conclusions (ch. 5.6):
+
+{against_thesis(results, cascade)}
 
 ![every technique's boxes over the same frame]({figure})
 """
@@ -386,7 +458,7 @@ def run(args: argparse.Namespace) -> int:
     if args.config != "default" or args.preset != "default" or args.haar_cascade != DEFAULT_CASCADE:
         command += f" --config {args.config} --preset {args.preset} --haar-cascade {args.haar_cascade}"
     atomic_write_bytes(figure, panel_png(frames, results, panel_index(frames)))
-    atomic_write_text(out, report(results, frames, command, os.path.relpath(figure, out.parent)))
+    atomic_write_text(out, report(results, frames, command, os.path.relpath(figure, out.parent), args.haar_cascade))
     print(markdown_table(results))
     print(f"report: {out}, figure: {figure}")
     return 0

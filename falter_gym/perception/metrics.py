@@ -91,6 +91,32 @@ def iou(a: Box, b: Box) -> float:
     return inter / union if union > 0 else 0.0
 
 
+def coverage(inner: Box, outer: Box) -> float:
+    """Share of ``inner``'s area [px] that lies inside ``outer`` (boxes ``(x, y, w, h)``)."""
+    ix, iy, iw, ih = inner
+    ox, oy, ow, oh = outer
+    w = max(0, min(ix + iw, ox + ow) - max(ix, ox))
+    h = max(0, min(iy + ih, oy + oh) - max(iy, oy))
+    return w * h / (iw * ih) if iw * ih > 0 else 0.0
+
+
+#: A missed target counts as *merged* when one larger detection covers this share of it, and as *split*
+#: when two or more detections lie this much inside it.
+DEFAULT_COVER_SHARE = 0.8
+
+
+def miss_kind(target: Box, detections: Sequence[Box], cover_share: float = DEFAULT_COVER_SHARE) -> str | None:
+    """Why a target no detection matched was missed: ``"merged"`` (inside one larger detection, e.g. a
+    blob of touching obstacles), ``"split"`` (several detections inside it, e.g. broken edges, ch. 5.4)
+    or None (neither)."""
+    area = target[2] * target[3]
+    if any(d[2] * d[3] > area and coverage(target, d) >= cover_share for d in detections):
+        return "merged"
+    if sum(coverage(d, target) >= cover_share for d in detections) >= 2:
+        return "split"
+    return None
+
+
 def iou_matrix(a: Sequence[Box], b: Sequence[Box]) -> np.ndarray:
     """``(len(a), len(b))`` IoUs."""
     return np.array([[iou(p, q) for q in b] for p in a], dtype=float).reshape(len(a), len(b))
