@@ -344,6 +344,15 @@ def against_thesis(results: Sequence[Result], cascade: str = DEFAULT_CASCADE) ->
             f"{colour.counts.precision:.3f}, recall {tracked:.3f} on obstacles of the tracked colour but "
             f"{colour.counts.recall:.3f} on all true objects — {_agrees(tracked > colour.counts.recall)}."
         )
+    if colour is not None and blobs is not None and colour.found[RECALL_GROUPS[2]][1]:
+        c_m, n = colour.found[RECALL_GROUPS[2]]
+        b_m = blobs.found[RECALL_GROUPS[2]][0]
+        lines.append(
+            f"- Where the thesis's ranking does not hold: on obstacles of the tracked colour, colour detection "
+            f"finds {c_m} of {n}, blobs {b_m} (they merge them with what touches them); colour's precision "
+            f"{colour.counts.precision:.3f} vs blobs' {blobs.counts.precision:.3f} — "
+            + ("colour is the better detector of a known colour." if c_m > b_m else "blobs are better even there.")
+        )
     haar = [r for r in results if r.technique.name == "Haar cascade"]
     if haar:
         recalls = ", ".join(f"{r.technique.stream} {r.counts.recall:.3f}" for r in haar)
@@ -388,8 +397,9 @@ flown by the FALTER expert, one every few steps. Ground truth from the simulator
 region with at least {DEFAULT_MIN_TRUE_AREA} px closer than 3.0 m (the range of the binary depth image and of
 the planner) is a true object, boxed by those pixels; objects seen only farther away are ignored
 (a detection matching one counts neither way). A detection is a true positive at IoU >= 0.5
-(one-to-one, greedy). "depth" is the clamped depth as an 8-bit image (0.9 m -> 0, 3.0 m -> 255);
-blobs run on the binary depth image. ms/frame: one detector call on one frame, CPU, shared machine.
+(one-to-one, greedy). "depth" is the clamped depth of the same render (same pose and pixel grid as the
+RGB frame and the mask, noise-free; the expert itself flew on the 64 x 48 ray-cast observation) as an
+8-bit image (0.9 m -> 0, 3.0 m -> 255); blobs run on the binary depth image. ms/frame: one detector call on one frame, CPU, shared machine.
 Parameters are the modules' documented defaults (Canny threshold 100 after the 5x5 Gaussian of eq. 5.1,
 HSV range of the tracked red, Haar cascade `{cascade}`).
 
