@@ -174,3 +174,13 @@ def test_true_objects_split_walls_into_regions_and_drop_specks():
 def test_ground_truth_options_are_validated(field, value):
     with pytest.raises(ValueError, match=field):
         gym.make("falter_gym/Rooms-v0", **{field: value})
+
+
+def test_misses_are_told_apart_merged_from_split():
+    from falter_gym.perception.metrics import coverage, miss_kind
+
+    target = (10, 10, 20, 20)
+    assert coverage(target, (0, 0, 60, 60)) == 1.0 and coverage((0, 0, 60, 60), target) == pytest.approx(1 / 9)
+    assert miss_kind(target, [(0, 0, 60, 60)]) == "merged"  # one blob holding the target and more
+    assert miss_kind(target, [(10, 10, 8, 20), (20, 10, 10, 20)]) == "split"  # two broken pieces inside it
+    assert miss_kind(target, [(100, 100, 5, 5)]) is None
