@@ -62,6 +62,9 @@ def projected_box(env, obstacle_id: int) -> tuple[int, int, int, int]:
 
 
 def test_segmentation_truth_matches_the_obstacles_of_the_text_map(truth_env):
+    from falter_gym.perception import metrics
+
+    assert metrics.LABEL_WALL == LABEL_WALL  # perception keeps its own copy (it imports no env code)
     gt = truth_env.ground_truth()
     h, w = truth_env.cfg.rgb_height, truth_env.cfg.rgb_width
     assert gt.rgb.shape == (h, w, 3) and gt.depth_m.shape == gt.labels.shape == (h, w)
