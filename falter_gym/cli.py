@@ -134,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.set_defaults(func=cmd_expert)
     agents_cli.add_parsers(sub)
     figures_cli.add_parser(sub)
+    from falter_gym.perception.bench import add_parser as add_perception_bench
+
+    add_perception_bench(sub)
     return parser
 
 
