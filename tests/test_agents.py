@@ -19,7 +19,12 @@ from falter_gym.cli import main
 from falter_gym.config import ConfigError, build, load_yaml
 from tests.conftest import HALL
 
-HALL_ENV = {"id": "falter_gym/Rooms-v0", "config": "default", "overrides": {"scenario": "map", "map_text": HALL, "map_cell_size": 0.5}}
+HALL_ENV = {
+    "id": "falter_gym/Rooms-v0",
+    "config": "default",
+    "overrides": {"scenario": "map", "map_text": HALL, "map_cell_size": 0.5},
+    "max_episode_steps": 200,  # the hall takes the expert ~110 steps; untrained policies hover to the limit
+}
 SMALL_NET = {"features_dim": 16, "net_arch": [16]}
 
 
@@ -67,7 +72,7 @@ def test_held_out_evaluation_uses_test_seeds_every_time(tmp_path: Path) -> None:
     with np.load(path.parent / "evaluations.npz") as d:
         assert d["timesteps"].tolist() == [64, 128]
         lengths = d["ep_lengths"]
-    assert lengths.shape == (2, 2)
+    assert lengths.shape == (2, 2) and lengths.max() <= 200
 
 
 def test_split_seeds_wrapper_sequences() -> None:
@@ -139,7 +144,9 @@ def test_bad_model_files_give_clear_errors(tmp_path: Path) -> None:
     with pytest.raises(ModelFileError):
         SB3Policy.load(truncated, env)
     env.close()
-    other = evaluation.make_env(EnvSpec(**{**HALL_ENV, "overrides": {**HALL_ENV["overrides"], "sensor": {"width": 80, "height": 60}}}))
+    other = evaluation.make_env(
+        EnvSpec(**{**HALL_ENV, "overrides": {**HALL_ENV["overrides"], "sensor": {"width": 80, "height": 60}}})
+    )
     with pytest.raises(ModelFileError, match="observation_space"):
         SB3Policy.load(good, other)
     other.close()
@@ -210,7 +217,9 @@ def test_compare_writes_consistent_report(tmp_path: Path) -> None:
     for name in ("expert", "random"):
         eps = report["policies"][name]["episodes"]
         assert [e["seed"] for e in eps] == report["seeds"]
-        assert report["policies"][name]["summary"]["success"]["mean"] == pytest.approx(np.mean([e["success"] for e in eps]))
+        assert report["policies"][name]["summary"]["success"]["mean"] == pytest.approx(
+            np.mean([e["success"] for e in eps])
+        )
     assert report["policies"]["expert"]["summary"]["success"]["mean"] == 1.0
     table = (out / "results.md").read_text()
     assert table.count("\n| ") == 2 and "| expert | 1.00 [1.00, 1.00]" in table

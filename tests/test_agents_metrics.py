@@ -20,7 +20,9 @@ from falter_gym.agents.metrics import (
 from falter_gym.envs.primitives import Kind, Primitives
 
 
-def episode(seed: int, success: bool, collision: bool, path: float, shortest: float, steps: int, final: float) -> EpisodeResult:
+def episode(
+    seed: int, success: bool, collision: bool, path: float, shortest: float, steps: int, final: float
+) -> EpisodeResult:
     return EpisodeResult(
         seed=seed, success=success, collision=collision, timeout=not (success or collision), steps=steps, dt=1 / 15,
         path_length=path, shortest_path_length=shortest, start_distance=10.0, final_distance=final,
@@ -78,7 +80,9 @@ def test_surface_distance_to_box_and_cylinder() -> None:
     prims = Primitives()
     prims.add_box((0.0, 0.0, 1.0), (1.0, 0.5, 1.0), Kind.BOX, 0.0, 0)
     prims.add_cylinder((5.0, 0.0, 1.5), 0.25, 1.5, Kind.PILLAR, 1)
-    pts = np.array([[2.0, 0.0, 1.0], [0.0, 1.5, 1.0], [2.0, 1.5, 1.0], [0.0, 0.0, 1.0], [5.0, 1.25, 1.0], [5.0, 0.0, 3.5]])
+    pts = np.array(
+        [[2.0, 0.0, 1.0], [0.0, 1.5, 1.0], [2.0, 1.5, 1.0], [0.0, 0.0, 1.0], [5.0, 1.25, 1.0], [5.0, 0.0, 3.5]]
+    )
     expected = [1.0, 1.0, math.hypot(1.0, 1.0), 0.0, 1.0, 0.5]
     np.testing.assert_allclose(surface_distance(pts, prims), expected, atol=1e-12)
     # A box rotated by 90 degrees swaps its half extents.

@@ -28,6 +28,11 @@ class EnvSpec:
     id: str = param("falter_gym/Rooms-v0", "registered env id", choices=tuple(ENV_IDS))
     config: str = param("default", "env preset (configs/env: easy, default, hard) or YAML path")
     overrides: dict = param({}, "EnvConfig fields overriding the preset (nested mappings)")
+    max_episode_steps: int | None = param(None, "episode step limit (None: the registered one)", low=1)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.overrides, dict):
+            raise ValueError(f"env.overrides must be a mapping of EnvConfig fields, got {self.overrides!r}")
 
 
 @dataclass(frozen=True)

@@ -43,13 +43,24 @@ class SplitSeeds(gym.Wrapper):
 
 def make_env(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
     """``gym.make`` of the spec's id, preset and overrides."""
-    return gym.make(spec.id, render_mode=render_mode, config=spec.config, **dict(spec.overrides))
+    return gym.make(
+        spec.id,
+        render_mode=render_mode,
+        max_episode_steps=spec.max_episode_steps,
+        config=spec.config,
+        **dict(spec.overrides),
+    )
 
 
 def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None) -> Any:
     def init() -> gym.Env:
         # The "module:id" form imports falter_gym (and so registers its envs) inside subprocess workers.
-        env = gym.make(f"falter_gym:{spec.id}", config=spec.config, **dict(spec.overrides))
+        env = gym.make(
+            f"falter_gym:{spec.id}",
+            max_episode_steps=spec.max_episode_steps,
+            config=spec.config,
+            **dict(spec.overrides),
+        )
         return SplitSeeds(Monitor(env), split, first, stride, cycle)
 
     return init
