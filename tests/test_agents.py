@@ -207,7 +207,8 @@ def test_compare_writes_consistent_report(tmp_path: Path) -> None:
         CompareConfig,
         {"name": "c", "out_dir": str(tmp_path), "env": HALL_ENV, "episodes": 2, "workers": 1, "videos": False,
          "trajectory_episodes": 1, "bootstrap_samples": 200,
-         "policies": [{"name": "expert", "policy": "expert"}, {"name": "random", "policy": "random"}]},
+         "policies": [{"name": "expert", "policy": "expert"},
+                      {"name": "random", "policy": "random", "other_seeds": ["random"]}]},
     )  # fmt: skip
     from falter_gym.agents.compare import compare
 
@@ -222,6 +223,8 @@ def test_compare_writes_consistent_report(tmp_path: Path) -> None:
         )
     assert report["policies"]["expert"]["summary"]["success"]["mean"] == 1.0
     table = (out / "results.md").read_text()
-    assert table.count("\n| ") == 2 and "| expert | 1.00 [1.00, 1.00]" in table
+    assert table.count("\n| ") == 4 and "| expert | 1.00 [1.00, 1.00]" in table
+    q = report["policies"]["random"]["over_training_seeds"]
+    assert q["runs"] == 2 and q["collision"]["iqm"] == 1.0 and "IQM SPL" in table
     assert (out / "bars.png").stat().st_size > 0 and (out / "trajectories.png").is_file()
     assert not list(out.glob(".*tmp*"))

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from falter_gym.agents.config import CompareConfig  # noqa: E402
 from falter_gym.agents.envs import make_env  # noqa: E402
 from falter_gym.agents.evaluation import evaluate, record_video, split_seeds  # noqa: E402
-from falter_gym.agents.metrics import METRICS, EpisodeResult, summarise  # noqa: E402
+from falter_gym.agents.metrics import METRICS, EpisodeResult, iqm_ci, summarise  # noqa: E402
 from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
 
 #: Columns of the Markdown table: metric and the format of its mean and CI.
@@ -70,6 +70,15 @@ def markdown_table(report: dict[str, Any]) -> str:
         if train:
             wall = f"{(train.get('wall_time_s', 0.0) + train.get('init_wall_time_s', 0.0)) / 60:.1f}"
         lines.append("| " + " | ".join([name] + [_fmt(s[m]) for m in TABLE_COLUMNS] + [wall]) + " |")
+    seeded = {n: e["over_training_seeds"] for n, e in report["policies"].items() if "over_training_seeds" in e}
+    if seeded:
+        lines += ["", "| policy | training seeds | IQM success | IQM SPL | IQM collision |", "|---|---|---|---|---|"]
+        for name, q in seeded.items():
+            cells = [
+                f"{q[m]['iqm']:.2f} [{q[m]['ci_low']:.2f}, {q[m]['ci_high']:.2f}]"
+                for m in ("success", "spl", "collision")
+            ]
+            lines.append(f"| {name} | {q['runs']} | " + " | ".join(cells) + " |")
     n = report["episodes"]
     lines.append("")
     lines.append(
@@ -189,6 +198,16 @@ def plot_learning_curves(runs: list[str], path: Path) -> bool:
     return drawn
 
 
+def seed_iqm(runs: list[list[EpisodeResult]], samples: int, seed: int) -> dict[str, Any]:
+    """IQM and stratified-bootstrap 95 % CI over (training seed x episode) scores of the rate metrics."""
+    out: dict[str, Any] = {"runs": len(runs)}
+    for m in ("success", "spl", "soft_spl", "collision"):
+        scores = np.array([[r.metric(m) for r in run] for run in runs])
+        value, lo, hi = iqm_ci(scores, samples=samples, seed=seed)
+        out[m] = {"iqm": value, "ci_low": lo, "ci_high": hi}
+    return out
+
+
 def _save(fig: Any, path: Path) -> None:
     tmp = path.with_name(f".{path.stem}.tmp.png")
     fig.savefig(tmp, dpi=110, metadata={"Software": None})
@@ -221,6 +240,9 @@ def compare(cfg: CompareConfig) -> Path:
             "eval_wall_time_s": time.perf_counter() - t0,
             "episodes": [{k: v for k, v in r.to_json().items() if k != "trajectory"} for r in res],
         }
+        if entry.other_seeds:
+            runs = [res] + [evaluate(p, cfg.env, seeds, workers=cfg.workers) for p in entry.other_seeds]
+            report["policies"][entry.name]["over_training_seeds"] = seed_iqm(runs, cfg.bootstrap_samples, cfg.seed)
         s = report["policies"][entry.name]["summary"]
         print(
             f"{entry.name:>16}: success {s['success']['mean']:.2f}, collision {s['collision']['mean']:.2f}, "

@@ -96,6 +96,9 @@ class TrainConfig:
     init_from: str | None = param(None, "SB3 model .zip whose weights initialise the policy (e.g. DAgger)")
     progress_bar: bool = param(True, "show SB3's progress bar")
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
+    torch_threads: int = param(
+        1, "torch CPU threads (1: small nets, and a busy second core stalls multi-threaded kernels)", low=1, high=64
+    )
 
     def __post_init__(self) -> None:
         if self.algo != "ppo" and self.init_from is not None:
@@ -129,6 +132,7 @@ class ImitateConfig:
     validation_episodes: int = param(3, "held-out expert episodes for the action error", low=0)
     max_episode_steps: int = param(1500, "cap on the steps of one collected episode", low=1)
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
+    torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
 
 
 @dataclass(frozen=True)
@@ -137,6 +141,9 @@ class PolicyEntry:
 
     name: str = param("expert", "row label")
     policy: str = param("expert", "expert, expert:<preset>, random, or a path to an SB3 model .zip")
+    other_seeds: tuple[str, ...] = param(
+        (), "models of the same config trained with other seeds: adds IQM with stratified-bootstrap CIs"
+    )
 
 
 @dataclass(frozen=True)

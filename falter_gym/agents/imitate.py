@@ -248,6 +248,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     save_yaml(cfg, out / "config.yaml")
     rng = np.random.default_rng(cfg.seed)
     torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.torch_threads)
     wall0 = time.perf_counter()
 
     venv = VecNormalize(

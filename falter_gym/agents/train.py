@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.logger import configure
@@ -148,6 +149,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         raise FileExistsError(f"{out} already holds a trained model; pick another name= or pass --resume")
     out.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, out / "config.yaml")
+    th.set_num_threads(cfg.torch_threads)
     summary_path = out / "train_summary.json"
     previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
 

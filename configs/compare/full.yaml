@@ -1,0 +1,20 @@
+# The measured result of the agents issue: expert, random, BC, DAgger, PPO from scratch and PPO
+# fine-tuned from DAgger on the same 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
+name: full
+out_dir: docs/results
+env:
+  id: falter_gym/Rooms-v0
+  config: default
+split: test
+episodes: 100
+policies:
+  - {name: expert, policy: expert}
+  - {name: random, policy: random}
+  - {name: bc, policy: runs/bc/model.zip}
+  - {name: dagger, policy: runs/dagger/model.zip}
+  - {name: ppo, policy: runs/ppo/model.zip}
+  - {name: dagger+ppo, policy: runs/ppo_finetune/model.zip}
+training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune]
+workers: 2
+videos: false
+trajectory_episodes: 4
