@@ -12,8 +12,8 @@ import numpy as np
 
 import falter_gym  # noqa: F401  (registers the environments)
 from falter_gym.agents import cli as agents_cli
+from falter_gym.agents.config import SPLIT_FIRST_SEED as SPLIT_SEEDS
 from falter_gym.figures import cli as figures_cli
-from falter_gym.video import VideoWriter
 
 
 def route_follower_action(state: np.ndarray) -> np.ndarray:
@@ -57,60 +57,42 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-SPLIT_SEEDS = {"train": 0, "test": 1_000_000}
-
-
 def cmd_expert(args: argparse.Namespace) -> int:
-    from falter_gym.baselines import FalterExpert
+    """The expert through the agents' evaluation code path (the one ``falter evaluate`` uses)."""
+    from falter_gym.agents.config import EnvSpec
+    from falter_gym.agents.evaluation import evaluate, record_video, split_seeds
 
-    env = gym.make(args.env, config=args.config, render_mode="rgb_array" if args.video else None)
-    expert = FalterExpert.from_env(env, args.preset)
-    writer: VideoWriter | None = VideoWriter(args.video, fps=env.metadata["render_fps"]) if args.video else None
-    first = SPLIT_SEEDS[args.split] + args.offset
+    spec = EnvSpec(id=args.env, config=args.config)
+    seeds = split_seeds(args.split, args.episodes, args.offset)
+    policy = f"expert:{args.preset}"
     print(
         f"FALTER expert ({args.preset}) on {args.env} ({args.config}), {args.episodes} {args.split} episodes "
-        f"from seed {first}"
+        f"from seed {seeds[0]}"
     )
     print(f"{'seed':>8} {'success':>7} {'collision':>9} {'timeout':>7} {'path [m]':>8} {'shortest [m]':>12} {'SPL':>5}")
-    rows = []
-    for k in range(args.episodes):
-        obs, info = env.reset(seed=first + k)
-        state, start, done, truncated = None, np.array([True]), False, False
-        while not done:
-            action, state = expert.predict(obs, state, start)
-            start = np.array([False])
-            obs, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            if writer is not None and k == 0:
-                writer.add(env.render())
-        s, p, ell = float(info["is_success"]), info["path_length"], info["shortest_path_length"]
-        spl = s * ell / max(p, ell)
-        rows.append(
-            (
-                s,
-                float(info["collision"]),
-                float(truncated),
-                p,
-                ell,
-                spl,
-                info["progress"],
-                info["progress"] / max(info["progress"] + info["route_remaining"], 1e-9),
-            )
-        )
+    results = evaluate(policy, spec, seeds, workers=args.workers)
+    for r in results:
         print(
-            f"{first + k:>8} {bool(s)!s:>7} {info['collision']!s:>9} {truncated!s:>7} {p:>8.2f} {ell:>12.2f} {spl:>5.2f}"
+            f"{r.seed:>8} {r.success!s:>7} {r.collision!s:>9} {r.timeout!s:>7} {r.path_length:>8.2f} "
+            f"{r.shortest_path_length:>12.2f} {r.spl:>5.2f}"
         )
-    a = np.array(rows)
+    a = np.array(
+        [
+            (r.success, r.collision, r.timeout, r.path_length / r.shortest_path_length, r.spl,
+             r.start_distance - r.final_distance, 1.0 - r.final_distance / max(r.start_distance, 1e-9))
+            for r in results
+        ],
+        dtype=float,
+    )  # fmt: skip
     print(
         f"mean over {len(a)}: success {a[:, 0].mean():.3f}, collision {a[:, 1].mean():.3f}, "
-        f"timeout {a[:, 2].mean():.3f}, path/shortest {np.mean(a[:, 3] / a[:, 4]):.2f}, SPL {a[:, 5].mean():.3f}, "
-        f"route progress {a[:, 6].mean():.2f} m ({100 * a[:, 7].mean():.0f} % of the route flown before the end"
+        f"timeout {a[:, 2].mean():.3f}, path/shortest {a[:, 3].mean():.2f}, SPL {a[:, 4].mean():.3f}, "
+        f"route progress {a[:, 5].mean():.2f} m ({100 * a[:, 6].mean():.0f} % of the route flown before the end"
         f" or the first collision)"
     )
-    if writer is not None:
-        writer.close()
-        print(f"video of episode {first}: {args.video}")
-    env.close()
+    if args.video:
+        record_video(policy, spec, seeds[0], args.video)
+        print(f"video of episode {seeds[0]}: {args.video}")
     return 0
 
 
@@ -131,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--split", default="test", choices=sorted(SPLIT_SEEDS), help="train: seeds from 0, test: 10^6")
     ex.add_argument("--offset", type=int, default=0, help="skip this many seeds of the split")
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
+    ex.add_argument("--workers", type=int, default=1, help="evaluation processes")
     ex.set_defaults(func=cmd_expert)
     agents_cli.add_parsers(sub)
     figures_cli.add_parser(sub)
