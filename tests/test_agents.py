@@ -67,8 +67,22 @@ def test_train_writes_a_model_that_loads_and_predicts_and_resume_continues(tmp_p
     assert (run / "progress.0.csv").is_file()  # the first part's log is kept
 
 
-def test_held_out_evaluation_uses_test_seeds_every_time(tmp_path: Path) -> None:
+def test_held_out_evaluation_uses_test_seeds_every_time(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from falter_gym.agents.envs import SplitSeeds
+
+    used: list[int] = []
+    real_reset = SplitSeeds.reset
+
+    def spy(self, *, seed=None, options=None):  # type: ignore[no-untyped-def]
+        if self.base == 1_000_000:
+            used.append(self.next_seed() if seed is None else seed)
+        return real_reset(self, seed=seed, options=options)
+
+    monkeypatch.setattr(SplitSeeds, "reset", spy)
     path = train(train_cfg(tmp_path, total_timesteps=128, eval_freq=64, n_eval_episodes=2, checkpoint_freq=0))
+    # Two evaluations, each on the same two held-out worlds (plus the VecEnv's auto-reset after the last
+    # episode), disjoint from the reported evaluations' seeds 10^6 + k.
+    assert used[:3] == [1_500_000, 1_500_001, 1_500_000] and used[3:6] == [1_500_000, 1_500_001, 1_500_000]
     with np.load(path.parent / "evaluations.npz") as d:
         assert d["timesteps"].tolist() == [64, 128]
         lengths = d["ep_lengths"]

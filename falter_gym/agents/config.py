@@ -19,6 +19,11 @@ SPLITS = ("train", "test")
 #: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
 SPLIT_FIRST_SEED = {"train": 0, "test": 1_000_000}
 SPLIT_SIZE = 1_000_000
+#: Held-out worlds watched during training (EvalCallback) start at this offset into the test split, so
+#: they never overlap the reported evaluations (``falter compare`` / ``evaluate`` start at offset 0).
+TRAINING_EVAL_OFFSET = 500_000
+#: Held-out worlds of the imitation's action-error validation (offset into the test split).
+IMITATION_VALIDATION_OFFSET = 900_000
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
+from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks
 from falter_gym.agents.policies import SB3Policy
@@ -34,9 +34,6 @@ from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, 
 from falter_gym.config import atomic_write_text, save_yaml
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
-#: Seeds of the imitation's own held-out validation episodes (inside the test split, after the
-#: evaluation seeds that reports use).
-VALIDATION_OFFSET = 900_000
 #: Seed offsets, inside one run seed's block of training worlds, of round 0 and each DAgger round.
 ROUND_STRIDE = 10_000
 
@@ -260,8 +257,8 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
 
     val_seeds = list(
         range(
-            SPLIT_FIRST_SEED["test"] + VALIDATION_OFFSET,
-            SPLIT_FIRST_SEED["test"] + VALIDATION_OFFSET + cfg.validation_episodes,
+            SPLIT_FIRST_SEED["test"] + IMITATION_VALIDATION_OFFSET,
+            SPLIT_FIRST_SEED["test"] + IMITATION_VALIDATION_OFFSET + cfg.validation_episodes,
         )
     )
     validation, _ = collect_parallel(cfg, val_seeds, 1.0, None, workers) if val_seeds else (None, [])

@@ -27,7 +27,7 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback,
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from falter_gym.agents.config import TrainConfig
+from falter_gym.agents.config import TRAINING_EVAL_OFFSET, TrainConfig
 from falter_gym.agents.envs import make_vec_env
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
 from falter_gym.config import atomic_write_text, save_yaml
@@ -154,7 +154,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
 
     venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env)
-    eval_env = make_vec_env(cfg.env, 1, "test", 0, "dummy", cycle=cfg.n_eval_episodes)
+    eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes)
     eval_env = _wrap_normalizer(cfg, eval_env, training=False)
     if checkpoint is not None:
         stats = vecnormalize_path(checkpoint)
