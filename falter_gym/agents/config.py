@@ -49,14 +49,20 @@ class PolicyNet:
 
 
 @dataclass(frozen=True)
-class PPOParams:
-    """PPO hyper-parameters (SB3 names and meaning)."""
+class OptimParams:
+    """What every SB3 algorithm here shares (SB3 names and meaning)."""
 
     learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
-    n_steps: int = param(512, "rollout steps per env per update", low=2)
     batch_size: int = param(128, "minibatch size", low=2)
-    n_epochs: int = param(4, "passes over each rollout", low=1)
     gamma: float = param(0.99, "discount", low=0.0, high=1.0)
+
+
+@dataclass(frozen=True)
+class PPOParams(OptimParams):
+    """PPO hyper-parameters."""
+
+    n_steps: int = param(512, "rollout steps per env per update", low=2)
+    n_epochs: int = param(4, "passes over each rollout", low=1)
     gae_lambda: float = param(0.95, "GAE lambda", low=0.0, high=1.0)
     clip_range: float = param(0.2, "PPO clip range", low=0.0)
     ent_coef: float = param(0.0, "entropy bonus", low=0.0)
@@ -66,15 +72,12 @@ class PPOParams:
 
 
 @dataclass(frozen=True)
-class OffPolicyParams:
-    """SAC / TD3 hyper-parameters (SB3 names and meaning)."""
+class OffPolicyParams(OptimParams):
+    """SAC / TD3 hyper-parameters."""
 
-    learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
     buffer_size: int = param(50_000, "replay buffer transitions (each holds two depth images)", low=100)
     learning_starts: int = param(1000, "random steps before learning", low=0)
-    batch_size: int = param(128, "minibatch size", low=2)
     tau: float = param(0.005, "target network Polyak factor", low=0.0, high=1.0)
-    gamma: float = param(0.99, "discount", low=0.0, high=1.0)
     train_freq: int = param(1, "env steps between updates", low=1)
     gradient_steps: int = param(1, "gradient steps per update", low=1)
 

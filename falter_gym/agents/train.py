@@ -30,7 +30,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, TrainConfig
 from falter_gym.agents.envs import make_vec_env
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
-from falter_gym.config import atomic_write_text, save_yaml
+from falter_gym.config import atomic_write_text, save_yaml, to_dict
 
 #: Training worlds of run seed ``s`` start at seed ``s * TRAIN_SEED_STRIDE`` of the training split.
 TRAIN_SEED_STRIDE = 100_000
@@ -96,36 +96,10 @@ def build_model(cfg: TrainConfig, venv: VecEnv) -> BaseAlgorithm:
         "net_arch": list(cfg.policy.net_arch),
     }
     common = {"policy": "MultiInputPolicy", "env": venv, "seed": cfg.seed, "device": cfg.device, "verbose": 0}
+    params = to_dict(cfg.ppo if cfg.algo == "ppo" else cfg.off_policy)  # SB3's own argument names
     if cfg.algo == "ppo":
-        p = cfg.ppo
-        policy_kwargs["log_std_init"] = p.log_std_init
-        return ALGO_CLASSES["ppo"](
-            learning_rate=p.learning_rate,
-            n_steps=p.n_steps,
-            batch_size=p.batch_size,
-            n_epochs=p.n_epochs,
-            gamma=p.gamma,
-            gae_lambda=p.gae_lambda,
-            clip_range=p.clip_range,
-            ent_coef=p.ent_coef,
-            vf_coef=p.vf_coef,
-            max_grad_norm=p.max_grad_norm,
-            policy_kwargs=policy_kwargs,
-            **common,
-        )
-    o = cfg.off_policy
-    return ALGO_CLASSES[cfg.algo](
-        learning_rate=o.learning_rate,
-        buffer_size=o.buffer_size,
-        learning_starts=o.learning_starts,
-        batch_size=o.batch_size,
-        tau=o.tau,
-        gamma=o.gamma,
-        train_freq=o.train_freq,
-        gradient_steps=o.gradient_steps,
-        policy_kwargs=policy_kwargs,
-        **common,
-    )
+        policy_kwargs["log_std_init"] = params.pop("log_std_init")
+    return ALGO_CLASSES[cfg.algo](**params, policy_kwargs=policy_kwargs, **common)
 
 
 def _wrap_normalizer(cfg: TrainConfig, venv: VecEnv, training: bool) -> VecEnv:
