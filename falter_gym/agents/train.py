@@ -7,7 +7,7 @@ and CSV logs, ``--resume`` and initialisation from an imitation model; one run f
     runs/<name>/evaluations.npz        EvalCallback's held-out results (timesteps, rewards, successes)
     runs/<name>/progress.csv, events.* the SB3 logger's CSV and TensorBoard output
     runs/<name>/best/best_model.zip    the best held-out evaluation
-    runs/<name>/train_summary.json     timesteps, wall and CPU time
+    runs/<name>/train_summary.json     timesteps, wall time, main-process CPU time
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import os
 import re
-import resource
 import time
 from pathlib import Path
 from typing import Any
@@ -180,12 +179,12 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     venv.close()
     eval_env.close()
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
     summary = {
         "algo": cfg.algo,
         "timesteps": int(model.num_timesteps),
         "wall_time_s": previous.get("wall_time_s", 0.0) + wall,
-        "cpu_time_s": previous.get("cpu_time_s", 0.0) + cpu + children.ru_utime + children.ru_stime,
+        # The main process only (forkserver env workers are not its children, so getrusage misses them).
+        "main_process_cpu_time_s": previous.get("main_process_cpu_time_s", 0.0) + cpu,
         "init_from": cfg.init_from,
         "init_wall_time_s": previous.get("init_wall_time_s", _init_wall_time(cfg.init_from)),
         "resumed": bool(resume) or previous.get("resumed", False),
