@@ -10,7 +10,9 @@ policy:
   features_dim: 128
   net_arch: [64, 64]
 expert_episodes: 40
-epochs: 15
+epochs: 30
 batch_size: 256
 learning_rate: 0.0003
+weight_decay: 0.0001
+select_best_epoch: true
 validation_episodes: 4

@@ -14,7 +14,9 @@ rounds: 4
 episodes_per_round: 10
 beta0: 0.5
 beta_decay: 0.5
-epochs: 8
+epochs: 15
 batch_size: 256
 learning_rate: 0.0003
+weight_decay: 0.0001
+select_best_epoch: true
 validation_episodes: 4

@@ -137,6 +137,10 @@ class ImitateConfig:
     batch_size: int = param(256, "minibatch size", low=2)
     learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
     ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)
+    weight_decay: float = param(1e-4, "AdamW weight decay", low=0.0)
+    select_best_epoch: bool = param(
+        True, "keep the epoch with the lowest held-out action error (needs validation_episodes > 0)"
+    )
     validation_episodes: int = param(3, "held-out expert episodes for the action error", low=0)
     max_episode_steps: int = param(1500, "cap on the steps of one collected episode", low=1)
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))

@@ -13,6 +13,7 @@ scores and ``falter train`` fine-tunes (``init_from``).
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import tempfile
@@ -180,27 +181,29 @@ def bc_fit(
     model: BaseAlgorithm,
     norm: VecNormalize | None,
     data: Dataset,
-    epochs: int,
-    batch_size: int,
-    learning_rate: float,
-    ent_weight: float,
+    cfg: ImitateConfig,
     rng: np.random.Generator,
-) -> list[float]:
-    """Maximise the policy's log-likelihood of the expert actions (plus an entropy bonus); returns the
-    mean loss of every epoch."""
+    validation: Dataset | None = None,
+) -> tuple[list[float], list[float]]:
+    """Maximise the policy's log-likelihood of the expert actions (plus an entropy bonus, AdamW weight
+    decay) for ``cfg.epochs``; returns every epoch's mean loss and held-out action error. With
+    ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
+    error are kept (early stopping on the imitation's own validation worlds)."""
     policy = model.policy
-    policy.set_training_mode(True)
-    optimizer = torch.optim.Adam(policy.parameters(), lr=learning_rate)
-    losses = []
-    for _ in range(epochs):
+    optimizer = torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    losses: list[float] = []
+    errors: list[float] = []
+    best = (float("inf"), copy.deepcopy(policy.state_dict()))
+    for _ in range(cfg.epochs):
+        policy.set_training_mode(True)
         order = rng.permutation(len(data))
         total, batches = 0.0, 0
-        for start in range(0, len(order), batch_size):
-            idx = order[start : start + batch_size]
+        for start in range(0, len(order), cfg.batch_size):
+            idx = order[start : start + cfg.batch_size]
             obs = _obs_tensors(data, idx, norm, policy.device)
             actions = torch.as_tensor(data.action[idx], device=policy.device)
             _, log_prob, entropy = policy.evaluate_actions(obs, actions)
-            loss = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
+            loss = -log_prob.mean() - cfg.ent_weight * (entropy.mean() if entropy is not None else 0.0)
             optimizer.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
@@ -208,8 +211,14 @@ def bc_fit(
             total += float(loss.detach())
             batches += 1
         losses.append(total / max(batches, 1))
+        if validation is not None and len(validation):
+            errors.append(action_error(model, norm, validation))
+            if errors[-1] < best[0]:
+                best = (errors[-1], copy.deepcopy(policy.state_dict()))
+    if errors and cfg.select_best_epoch:
+        policy.load_state_dict(best[1])
     policy.set_training_mode(False)
-    return losses
+    return losses, errors
 
 
 def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024) -> float:
@@ -279,8 +288,12 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
             "untrained_val_error": action_error(model, norm, validation) if validation is not None else None,
         }
     ]
-    losses = bc_fit(model, norm, data, cfg.epochs, cfg.batch_size, cfg.learning_rate, cfg.ent_weight, rng)
-    log[0].update(loss=losses, val_error=action_error(model, norm, validation) if validation is not None else None)
+    losses, errors = bc_fit(model, norm, data, cfg, rng, validation)
+    log[0].update(
+        loss=losses,
+        epoch_val_error=errors,
+        val_error=action_error(model, norm, validation) if validation is not None else None,
+    )
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
     for r in range(1, rounds + 1):
@@ -296,9 +309,10 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         learner.with_name(f"{learner.stem}_vecnormalize.pkl").unlink()
         data = data.concat(new)
         norm.obs_rms["state"].update(new.state.astype(np.float64))
-        losses = bc_fit(model, norm, data, cfg.epochs, cfg.batch_size, cfg.learning_rate, cfg.ent_weight, rng)
+        losses, errors = bc_fit(model, norm, data, cfg, rng, validation)
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
+             "epoch_val_error": errors,
              "val_error": action_error(model, norm, validation) if validation is not None else None}
         )  # fmt: skip
 
