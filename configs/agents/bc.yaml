@@ -16,3 +16,6 @@ learning_rate: 0.0003
 weight_decay: 0.0001
 select_best_epoch: true
 validation_episodes: 4
+# Collected episodes stop here: the expert's successful episodes take 45-400 steps, and a stuck expert's
+# 1500-step timeouts (brake-and-turn spinning) would otherwise fill most of the dataset.
+max_episode_steps: 450

@@ -142,7 +142,7 @@ class ImitateConfig:
         True, "keep the epoch with the lowest held-out action error (needs validation_episodes > 0)"
     )
     validation_episodes: int = param(3, "held-out expert episodes for the action error", low=0)
-    max_episode_steps: int = param(1500, "cap on the steps of one collected episode", low=1)
+    max_episode_steps: int = param(450, "cap on the steps of one collected (and validation) episode", low=1)
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
 
