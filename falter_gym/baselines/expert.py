@@ -65,6 +65,9 @@ class ExpertConfig:
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
+    vertical_first: bool = param(
+        True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
+    )
     map_turn_first_deg: float = param(
         35.0, "path bearing beyond which the copter mostly turns first [deg]", low=5.0, high=180.0
     )
@@ -174,6 +177,12 @@ class PlanResult:
     smooth_path: np.ndarray | None = None
     mode: str = "plan"
     extra: dict[str, Any] = field(default_factory=dict)
+
+
+def _tilt(roll: float, pitch: float) -> np.ndarray:
+    """Rotation ``Ry(pitch) Rx(roll)`` (3, 3) from the tilted body frame to the yaw frame; angles [rad]."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
 
 
 def _wrap(a: float) -> float:
@@ -429,9 +438,7 @@ class FalterExpert:
         if len(pts) == 0:
             return pts
         off = np.asarray(cam.camera_offset, float)
-        cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-        tilt = np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])  # Ry(pitch) Rx(roll)
-        body = (pts + off) @ tilt.T
+        body = (pts + off) @ _tilt(roll, pitch).T
         xy = p + rotate_z(body[:, :2], memory.yaw)
         z = height + body[:, 2]
         keep = (z > 0.15) & (z < cam.ceiling - 0.15)
@@ -439,18 +446,29 @@ class FalterExpert:
         memory.obstacles.add_points(np.column_stack([xy[keep], z[keep]]))
         return pts
 
-    def _mark_seen(self, depth: np.ndarray, p: np.ndarray, height: float, memory: ExpertMemory) -> None:
-        """Mark, per height band, the floor cells the camera looked through: each (sub-sampled) pixel's ray
-        observes a band over the stretch where the ray's height lies inside it, up to its reading. Plus the
-        copter's own disc in every band."""
+    def _mark_seen(
+        self,
+        depth: np.ndarray,
+        p: np.ndarray,
+        height: float,
+        memory: ExpertMemory,
+        roll: float = 0.0,
+        pitch: float = 0.0,
+    ) -> None:
+        """Mark, per height band, the floor cells the camera looked through: each (sub-sampled) pixel's ray,
+        tilted by the copter's ``roll`` and ``pitch`` [rad], observes a band over the stretch where the ray's
+        height lies inside it, up to its reading. Plus the copter's own disc in the bands its body occupies
+        (not in the band of an obstacle it flies under)."""
         cam, c = self.camera, self.cfg
         omap = memory.obstacles
         assert omap is not None
-        rays = self.map_rays[::2, ::2].reshape(-1, 3)
+        tilt = _tilt(roll, pitch)
+        rays = self.map_rays[::2, ::2].reshape(-1, 3) @ tilt.T
         reach = depth[::2, ::2].reshape(-1)
-        hc = height + cam.camera_offset[2]
+        cam_body = tilt @ np.asarray(cam.camera_offset, float)
+        hc = height + cam_body[2]
         steps = np.arange(0.0, cam.max_depth + 1e-9, c.map_resolution)
-        off = np.asarray(cam.camera_offset[:2])
+        off = cam_body[:2]
         for k, zc in enumerate(c.band_centres):
             lo, hi = zc - c.band_half - hc, zc + c.band_half - hc
             s = rays[:, 2]
@@ -468,7 +486,9 @@ class FalterExpert:
         ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
         rr = np.linspace(0.0, cam.copter_width / 2.0 + c.map_margin, 4)
         disc = p + np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
-        omap.mark_seen(disc)
+        for k, zc in enumerate(c.band_centres):  # only the bands the copter's body sweeps at this height
+            if abs(zc - height) <= c.band_half:
+                omap.mark_seen(disc, k)
 
     def _plan_mapping(self, depth: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
         """The mapping planner's frame; ``depth`` (H, W) clamped metres at the camera resolution."""
@@ -482,7 +502,7 @@ class FalterExpert:
         pts = self._map_points(
             depth[::k, ::k], binary[::k, ::k], p, height, memory, float(state[_ROLL]), float(state[_PITCH])
         )
-        self._mark_seen(depth[::k, ::k], p, height, memory)
+        self._mark_seen(depth[::k, ::k], p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
         omap = memory.obstacles
         assert omap is not None
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
@@ -490,12 +510,6 @@ class FalterExpert:
         res = c.map_resolution
         half = int(round(c.map_window / res))
         best: tuple[float, int, np.ndarray, float] | None = None
-        # Fly at the nominal height whenever a path exists there; change height only when it is blocked.
-        order = (
-            [0]
-            + ([memory.band] if memory.band else [])
-            + [k for k in range(1, len(c.band_centres)) if k != memory.band]
-        )
         # Look further ahead than the route waypoint along its direction (while the goal is further), so
         # that obstacles are planned around early; fall back to the waypoint itself (route corners).
         ahead = wp_odom - p
@@ -503,12 +517,25 @@ class FalterExpert:
         targets = [wp_odom]
         if 1e-6 < dist < c.plan_ahead and goal_dist > c.plan_ahead:
             targets.insert(0, p + ahead / dist * c.plan_ahead)
+        # Fly at the nominal height whenever a path exists there; change height only when it is blocked.
+        # With vertical_first, a band whose gap under/over the obstacle blocking the straight corridor has
+        # been observed comes first: committing to it while the obstacle's edge is still in view (and taking
+        # the shorter way over/under rather than a detour around it).
+        order = (
+            [0]
+            + ([memory.band] if memory.band else [])
+            + [k for k in range(1, len(c.band_centres)) if k != memory.band]
+        )
+        clears = {k: self._other_band_clears(omap, k, p, targets[0], half) for k in range(1, len(c.band_centres))}
+        if c.vertical_first:
+            clear = sorted((k for k, ok in clears.items() if ok), key=lambda k: (k != memory.band, k))
+            order = clear + [k for k in order if k not in clear]
         # Prefer a band in which the target itself is reachable; else the nominal band's partial path
         # (up to the free cell nearest the target).
         views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] = {}  # per band, this frame
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
             for k in order if (require or not self.cfg.prefer_reachable_band) else [0]:
-                if k and k != memory.band and not self._other_band_clears(omap, k, p, targets[0], half):
+                if k and k != memory.band and not clears[k]:
                     continue
                 path_xy = None
                 for target in targets:
@@ -529,6 +556,7 @@ class FalterExpert:
                             require,
                             memory.yaw,
                             views,
+                            squeeze=k == memory.band,
                         )
                         if path_xy is not None:
                             memory.margin = margin
@@ -617,7 +645,8 @@ class FalterExpert:
         """One band's window around ``p``: occupied cells, the window's corner cell, and the cells that
         block only because they were never observed (None when ``known_space_only`` is off). Unobserved
         cells ahead inside the camera's view cone do not block: that occluded space will be seen on the
-        way, and the current-frame tube check guards it."""
+        way, and the current-frame tube check guards it; the copter's own disc is not in that cone (under a
+        hanging obstacle the band above is unobserved there, and must stay blocked)."""
         c, cam = self.cfg, self.camera
         occ, lo = omap.window(band, p, half, c.map_min_hits)
         if not c.known_space_only or omap.seen is None:
@@ -627,7 +656,9 @@ class FalterExpert:
         ctr = omap.to_cell(p) - lo
         dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
         rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
-        cone = (rel < math.radians(cam.hfov_deg / 2.0)) & (np.hypot(dx, dy) < cam.max_depth + 0.5)
+        dist = np.hypot(dx, dy)
+        own = cam.copter_width / 2.0 + c.map_margin  # the copter's own disc is not ahead of it
+        cone = (rel < math.radians(cam.hfov_deg / 2.0)) & (dist < cam.max_depth + 0.5) & (dist > own)
         return occ, lo, unseen & ~cone
 
     def _band_path(
@@ -643,11 +674,14 @@ class FalterExpert:
         require_goal: bool = False,
         yaw: float = 0.0,
         views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] | None = None,
+        squeeze: bool = True,
     ) -> np.ndarray | None:
         """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
 
         A still collision-free ``previous`` path is kept (from its next vertex on), so that the detour
-        does not flip sides between frames."""
+        does not flip sides between frames. With ``squeeze`` a start inside the margin (but outside the
+        copter's radius) may still plan out; without it (a band the copter would change height into, in
+        place) the start must be clear with the full margin."""
         c, cam = self.cfg, self.camera
         view = views.get(band) if views is not None else None
         if view is None:
@@ -660,6 +694,8 @@ class FalterExpert:
             grid |= hidden
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
         if grid[start]:
+            if not squeeze:
+                return None
             grid = inflate(occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out with less margin
             if grid[start]:
                 return None
