@@ -576,7 +576,6 @@ class FalterExpert:
         _, memory.band, path_xy, target_h = best
         memory.path = path_xy
         memory.side = self._detour_side(path_xy, p)
-        memory.turn = 0.0
         steer_odom = path_xy[1] if len(path_xy) > 1 else wp_odom
         if np.linalg.norm(steer_odom - p) < 0.3 and len(path_xy) > 2:
             steer_odom = path_xy[2]
@@ -592,8 +591,9 @@ class FalterExpert:
         clear = c.slow_clearance
         if abs(bearing) < math.radians(25):  # the current frame checks the path at the target height
             clear = self.tube_clearance(pts - np.array([0.0, 0.0, dz]), direction, c.slow_clearance, memory.margin)
-        if clear < c.stop_clearance:
+        if clear < c.stop_clearance:  # (keeps the side of a turn already under way: no dithering)
             return PlanResult(self._brake_and_turn(depth, bearing, height, memory), binary, mode="brake")
+        memory.turn = 0.0
         # Known-free space around the path: fly the path direction itself (sideways too), slower while the
         # camera does not yet look along it, and turn the camera toward it.
         speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
@@ -614,7 +614,8 @@ class FalterExpert:
 
     def _other_band_clears(self, omap: ObstacleMap, band: int, p: np.ndarray, target: np.ndarray, half: int) -> bool:
         """True if the straight corridor toward ``target`` is blocked at cruise height by something that the
-        memory has seen is absent at ``band``'s height (a hanging or low obstacle, not a full-height one)."""
+        memory has seen is absent at ``band``'s height (a hanging or low obstacle, not a full-height one).
+        Only the first obstacle along the corridor is judged, up to the copter's width past its far side."""
         c, cam = self.cfg, self.camera
         occ0, lo = omap.window(0, p, half, c.map_min_hits)
         occk, _ = omap.window(band, p, half, c.map_min_hits)
@@ -625,10 +626,21 @@ class FalterExpert:
         cv2.line(corridor, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 1, thickness=width)
         corridor = corridor.astype(bool)
         blocked = occ0 & corridor
-        if not blocked.any() or (occk & corridor).any():
+        if not blocked.any():
+            return False
+        # Only the first obstacle on the corridor counts (the next one may need another height): its
+        # blocked cells up to the first gap along the corridor wider than the copter.
+        rr, cc = np.mgrid[0 : occ0.shape[0], 0 : occ0.shape[1]]
+        axis = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
+        along = (rr - a[0]) * axis[0] + (cc - a[1]) * axis[1]  # [cells]
+        d = np.sort(along[blocked])
+        gap = np.flatnonzero(np.diff(d) > width)
+        end = d[gap[0]] if len(gap) else d[-1]
+        first = corridor & (along <= end + width / 2.0)
+        if (occk & first).any():
             return False
         unseen_k, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
-        return not bool((unseen_k & blocked).any())  # the gap at that height has been observed
+        return not bool((unseen_k & blocked & first).any())  # the gap at that height has been observed
 
     @staticmethod
     def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
