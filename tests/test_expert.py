@@ -28,6 +28,8 @@ HANGING_BEAM = "\n".join(
     + ["#" + "." * 12 + "HH" + "." * 14 + "#"] * 3
     + ["#" * 30]
 )
+#: The same corridor crossed wall to wall by a low obstacle standing on the floor, up to 1.9 m.
+LOW_WALL = HANGING_BEAM.replace("H", "L")
 
 
 def _actions(seed: int, n: int = 40) -> np.ndarray:
@@ -95,29 +97,36 @@ def test_flies_toward_a_free_route():
     env.close()
 
 
-def _fly(map_text: str) -> tuple[dict, float]:
+def _fly(map_text: str) -> tuple[dict, float, float]:
     env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=map_text, map_cell_size=0.5)
     expert = FalterExpert.from_env(env)
     obs, info = env.reset(seed=0)
-    state, done, lowest = None, False, np.inf
+    state, done, lowest, highest = None, False, np.inf, -np.inf
     while not done:
         action, state = expert.predict(obs, state)
         obs, _, terminated, truncated, info = env.step(action)
         lowest = min(lowest, float(info["position"][2]))
+        highest = max(highest, float(info["position"][2]))
         done = terminated or truncated
     env.close()
-    return info, lowest
+    return info, lowest, highest
 
 
 def test_closed_loop_passes_a_pillar_in_a_corridor():
-    info, _ = _fly(PILLAR_CORRIDOR)
+    info, _, _ = _fly(PILLAR_CORRIDOR)
     assert info["is_success"] and not info["collision"]
 
 
 def test_closed_loop_flies_under_a_hanging_beam():
-    info, lowest = _fly(HANGING_BEAM)
+    info, lowest, _ = _fly(HANGING_BEAM)
     assert info["is_success"] and not info["collision"]
     assert lowest < 1.1 - 0.125  # it went under the beam's lower edge (1.1 m), not around it
+
+
+def test_closed_loop_flies_over_a_low_wall():
+    info, _, highest = _fly(LOW_WALL)
+    assert info["is_success"] and not info["collision"]
+    assert highest > 1.9 + 0.125  # it went over the obstacle's top (1.9 m), not around it
 
 
 def test_thesis_preset_and_bad_keys():
