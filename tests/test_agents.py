@@ -136,6 +136,19 @@ def test_bc_lowers_held_out_action_error_and_dagger_aggregates(tmp_path: Path) -
     a, b = SB3Policy.load(dpath, env), SB3Policy.load(ft, env)
     obs, _ = env.reset(seed=1_000_000)
     np.testing.assert_allclose(a.predict(obs)[0], b.predict(obs)[0], atol=1e-5)
+
+    # Critic warm-up: with a real learning rate the actor (and its std, reset by init_log_std) stays
+    # as imitated while the value head learns.
+    warm = train(train_cfg(tmp_path, name="warm", total_timesteps=64, checkpoint_freq=0, init_from=str(dpath),
+                           init_log_std=-2.0, critic_warmup_steps=64,
+                           ppo={"n_steps": 32, "batch_size": 32, "n_epochs": 2, "learning_rate": 1e-3}))  # fmt: skip
+    c = SB3Policy.load(warm, env)
+    np.testing.assert_allclose(a.predict(obs)[0], c.predict(obs)[0], atol=1e-5)
+    np.testing.assert_allclose(c.model.policy.log_std.detach().numpy(), -2.0)
+    obs_t, _ = c.model.policy.obs_to_tensor(c.normalizer.normalize_obs(obs))
+    assert not np.allclose(
+        a.model.policy.predict_values(obs_t).detach().numpy(), c.model.policy.predict_values(obs_t).detach().numpy()
+    )
     env.close()
 
 

@@ -9,12 +9,12 @@ seed: 0
 policy:
   features_dim: 128
   net_arch: [64, 64]
-expert_episodes: 20
-rounds: 4
-episodes_per_round: 10
+expert_episodes: 40
+rounds: 6
+episodes_per_round: 20
 beta0: 0.5
 beta_decay: 0.5
-epochs: 15
+epochs: 12
 batch_size: 256
 learning_rate: 0.0003
 weight_decay: 0.0001

@@ -9,11 +9,17 @@ vec_env: subproc
 total_timesteps: 100000
 seed: 0
 init_from: runs/dagger/model.zip
+# The imitation's log-std is wide (sigma ~0.54: its NLL fit the expert's spread) and PPO's first
+# updates follow a random critic's advantages; both wrecked the DAgger policy (0.30 -> 0.00 success
+# over 100k steps). So: explore around the imitated mean with sigma ~0.2, and fit the value head alone
+# for the first 20k steps.
+init_log_std: -1.6
+critic_warmup_steps: 20000
 policy:
   features_dim: 128
   net_arch: [64, 64]
 ppo:
-  learning_rate: 0.0001
+  learning_rate: 0.00005
   n_steps: 512
   batch_size: 128
   n_epochs: 4

@@ -102,6 +102,12 @@ class TrainConfig:
     n_eval_episodes: int = param(10, "held-out episodes per evaluation (the same worlds every time)", low=1)
     checkpoint_freq: int = param(50_000, "env steps (all envs together) between checkpoints (0 = none)", low=0)
     init_from: str | None = param(None, "SB3 model .zip whose weights initialise the policy (e.g. DAgger)")
+    init_log_std: float | None = param(
+        None, "with init_from: reset the action log-std to this (None keeps the loaded one; BC's is wide)"
+    )
+    critic_warmup_steps: int = param(
+        0, "env steps at the start during which only the value head learns (the actor is frozen)", low=0
+    )
     progress_bar: bool = param(True, "show SB3's progress bar")
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(
@@ -109,8 +115,8 @@ class TrainConfig:
     )
 
     def __post_init__(self) -> None:
-        if self.algo != "ppo" and self.init_from is not None:
-            raise ValueError(f"init_from works with algo ppo only (got algo {self.algo!r})")
+        if self.algo != "ppo" and (self.init_from is not None or self.critic_warmup_steps):
+            raise ValueError(f"init_from and critic_warmup_steps work with algo ppo only (got algo {self.algo!r})")
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
@@ -59,6 +59,34 @@ class AtomicCheckpoint(CheckpointCallback):
             if self.save_vecnormalize and norm is not None:
                 save_normalizer(norm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
             save_model(self.model, Path(self._checkpoint_path(extension="zip")))
+        return True
+
+
+class CriticWarmup(BaseCallback):
+    """Freeze the actor (action head, log-std, policy MLP and the shared features) for the first
+    ``steps`` env steps, so PPO fine-tuning an imitation policy first fits a value function to it
+    instead of following the advantages of a random critic."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+
+    def _actor_parameters(self) -> list[th.nn.Parameter]:
+        p = self.model.policy
+        modules = [p.action_net, p.mlp_extractor.policy_net, p.pi_features_extractor]
+        return [p.log_std, *(q for m in modules for q in m.parameters())]
+
+    def _set(self, trainable: bool) -> None:
+        for q in self._actor_parameters():
+            q.requires_grad_(trainable)
+
+    def _on_training_start(self) -> None:
+        self._set(self.model.num_timesteps > self.steps)
+
+    def _on_rollout_end(self) -> None:  # before each update: the updates of the first ``steps`` steps skip the actor
+        self._set(self.model.num_timesteps > self.steps)
+
+    def _on_step(self) -> bool:
         return True
 
 
@@ -138,12 +166,17 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         model = build_model(cfg, venv)
         if cfg.init_from is not None:
             init_from_model(model, venv, Path(cfg.init_from))
+            if cfg.init_log_std is not None:
+                with th.no_grad():
+                    model.policy.log_std.fill_(cfg.init_log_std)
     if resume and (out / "progress.csv").exists():  # SB3's CSV logger truncates: keep the earlier part
         parts = len(list(out.glob("progress.*.csv")))
         os.replace(out / "progress.csv", out / f"progress.{parts}.csv")
     model.set_logger(configure(str(out), ["csv", "tensorboard"]))
 
-    callbacks = []
+    callbacks: list[BaseCallback] = []
+    if cfg.critic_warmup_steps and cfg.algo == "ppo":
+        callbacks.append(CriticWarmup(cfg.critic_warmup_steps))
     if cfg.checkpoint_freq:
         callbacks.append(
             AtomicCheckpoint(
