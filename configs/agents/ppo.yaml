@@ -6,7 +6,7 @@ env:
   config: default
 n_envs: 2
 vec_env: subproc
-total_timesteps: 300000
+total_timesteps: 400000
 seed: 0
 normalize_state: true
 policy:
