@@ -22,6 +22,8 @@ from falter_gym.agents.envs import make_env  # noqa: E402
 from falter_gym.agents.evaluation import evaluate, record_video, split_seeds  # noqa: E402
 from falter_gym.agents.metrics import METRICS, EpisodeResult, iqm_ci, summarise  # noqa: E402
 from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
+from falter_gym.envs.primitives import Kind  # noqa: E402
+from falter_gym.envs.world import rasterize  # noqa: E402
 
 #: Columns of the Markdown table: metric and the format of its mean and CI.
 TABLE_COLUMNS = (
@@ -106,7 +108,8 @@ def plot_bars(report: dict[str, Any], path: Path) -> None:
 
 
 def plot_trajectories(env_spec: Any, results: dict[str, list[EpisodeResult]], seeds: list[int], path: Path) -> None:
-    """Top-down view of the first episodes: floor map, clutter, route, and every policy's trajectory."""
+    """Top-down view of the first episodes: floor map (dark), clutter without a vertical gap (brown),
+    hanging (blue) and low (green) obstacles, the route, and every policy's trajectory."""
     env = make_env(env_spec)
     cols = min(len(seeds), 2)
     rows = math.ceil(len(seeds) / cols)
@@ -117,6 +120,13 @@ def plot_trajectories(env_spec: Any, results: dict[str, list[EpisodeResult]], se
             world = env.unwrapped.world
             fm = world.floor_map
             img = np.full(fm.occupancy.shape + (3,), 1.0)
+            prims = world.primitives
+            for kinds, colour in (((Kind.HANGING,), (0.75, 0.8, 1.0)), ((Kind.LOW,), (0.7, 0.9, 0.7))):
+                mask = rasterize(
+                    prims, fm.shape, fm.resolution, fm.origin,
+                    box_mask=np.isin(prims.box_kinds, kinds), cylinder_mask=np.isin(prims.cylinder_kinds, kinds),
+                )  # fmt: skip
+                img[mask] = colour  # spans that leave a vertical gap: hanging (blue), low (green)
             img[world.occupancy.occupancy] = (0.8, 0.65, 0.5)
             img[fm.occupancy] = (0.2, 0.2, 0.2)
             rows_, cols_ = fm.shape
