@@ -87,6 +87,9 @@ def test_held_out_evaluation_uses_test_seeds_every_time(tmp_path: Path, monkeypa
         assert d["timesteps"].tolist() == [64, 128]
         lengths = d["ep_lengths"]
     assert lengths.shape == (2, 2) and lengths.max() <= 200
+    # The best model comes with the state statistics it needs.
+    assert (path.parent / "best" / "best_model.zip").is_file()
+    assert (path.parent / "best" / "best_model_vecnormalize.pkl").is_file()
 
 
 def test_split_seeds_wrapper_sequences() -> None:

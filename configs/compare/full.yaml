@@ -1,5 +1,8 @@
 # The measured result of the agents issue: expert, random, BC, DAgger, PPO from scratch and PPO
 # fine-tuned from DAgger on the same 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
+# dagger+ppo is the fine-tuning run's 400k-step checkpoint: on 30 validation worlds (test-split seeds
+# 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.43 success against 0.33 at
+# 950k and 0.13 at the final 1M steps (PPO degraded the policy after ~400k steps).
 name: full
 out_dir: docs/results
 env:
@@ -13,7 +16,7 @@ policies:
   - {name: bc, policy: runs/bc/model.zip}
   - {name: dagger, policy: runs/dagger/model.zip}
   - {name: ppo, policy: runs/ppo/model.zip}
-  - {name: dagger+ppo, policy: runs/ppo_finetune/model.zip}
+  - {name: dagger+ppo, policy: runs/ppo_finetune/checkpoints/rl_model_400000_steps.zip}
 training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune]
 workers: 2
 videos: false

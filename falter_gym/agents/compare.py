@@ -41,11 +41,19 @@ _PLOT_METRICS = ("success", "spl", "collision")
 
 
 def training_info(policy: str) -> dict[str, Any] | None:
-    """The ``train_summary.json`` beside a model file (training wall time, timesteps), if any."""
+    """The ``train_summary.json`` of a model's run folder (training wall time, timesteps), if any; for a
+    checkpoint, the whole run's (an upper bound on the time to reach it)."""
     if not policy.endswith(".zip"):
         return None
-    path = Path(policy).with_name("train_summary.json")
-    return json.loads(path.read_text()) if path.is_file() else None
+    model = Path(policy)
+    for folder in (model.parent, model.parent.parent):  # a model, or a run's checkpoints/<checkpoint>.zip
+        path = folder / "train_summary.json"
+        if path.is_file():
+            info = json.loads(path.read_text())
+            if folder != model.parent:
+                info["note"] = "the whole run's time (this is one of its checkpoints)"
+            return info
+    return None
 
 
 def _fmt(stat: dict[str, float]) -> str:

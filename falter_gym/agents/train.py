@@ -90,6 +90,21 @@ class CriticWarmup(BaseCallback):
         return True
 
 
+class SaveNormalizerOnBest(BaseCallback):
+    """Called by EvalCallback on a new best model: saves the state statistics beside ``best_model.zip``
+    (without them the best model cannot be evaluated)."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__()
+        self.path = path
+
+    def _on_step(self) -> bool:
+        norm = self.model.get_vec_normalize_env()
+        if norm is not None:
+            save_normalizer(norm, self.path)
+        return True
+
+
 class HeldOutEval(EvalCallback):
     """EvalCallback on the same held-out worlds every time (the eval env's seeds restart), keeping the
     evaluations of an earlier part of a resumed run."""
@@ -191,6 +206,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
                 eval_freq=max(cfg.eval_freq // cfg.n_envs, 1),
                 log_path=str(out),
                 best_model_save_path=str(out / "best"),
+                callback_on_new_best=SaveNormalizerOnBest(out / "best" / "best_model_vecnormalize.pkl"),
                 verbose=0,
                 previous=out / "evaluations.npz" if resume else None,
             )
