@@ -1,0 +1,51 @@
+"""The shipped model and the README's results: present, loadable, and produced by the commands."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from falter_gym.agents.config import CompareConfig, load_run_config
+from falter_gym.agents.policies import SB3Policy
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = sorted((ROOT / "models").glob("*/model.zip"))
+
+
+def test_a_model_is_shipped_with_its_command() -> None:
+    assert MODELS, "models/<name>/model.zip is missing"
+    readme = (ROOT / "models" / "README.md").read_text()
+    for model in MODELS:
+        assert (model.parent / "config.yaml").is_file() and (model.parent / "train_summary.json").is_file()
+        assert model.stat().st_size < 5 * 2**20  # small enough to commit
+        assert f"`{model.parent.name}`" in readme and "falter " in readme
+
+
+@pytest.mark.parametrize("model", MODELS, ids=lambda p: p.parent.name)
+def test_shipped_model_loads_and_acts_in_the_default_env(model: Path) -> None:
+    env = gym.make("falter_gym/Rooms-v0")
+    policy = SB3Policy.load(model, env)
+    assert policy.normalizer is not None
+    obs, _ = env.reset(seed=1_000_000)
+    action, _ = policy.predict(obs, deterministic=True)
+    assert action.shape == (4,) and np.all(np.abs(action) <= 1.0)
+    env.close()
+
+
+def test_quick_compare_config_points_at_shipped_files() -> None:
+    cfg = load_run_config(CompareConfig, "quick", "compare")
+    for entry in cfg.policies:
+        if entry.policy.endswith(".zip"):
+            assert (ROOT / entry.policy).is_file(), entry.policy
+
+
+def test_readme_results_table_is_the_committed_compare_output() -> None:
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"<!-- results:start -->\n(.*?)<!-- results:end -->", readme, flags=re.S)
+    assert block, "README lacks the generated results block"
+    generated = (ROOT / "docs" / "results" / "full" / "results.md").read_text()
+    assert block.group(1).strip() == generated.strip()
