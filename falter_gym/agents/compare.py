@@ -25,7 +25,7 @@ from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
 from falter_gym.envs.primitives import Kind  # noqa: E402
 from falter_gym.envs.world import rasterize  # noqa: E402
 
-#: Columns of the Markdown table: metric and the format of its mean and CI.
+#: Metric columns of the Markdown table, in order (each cell: mean [95 % CI]).
 TABLE_COLUMNS = (
     "success",
     "collision",

@@ -88,15 +88,6 @@ class Dataset:
             raise ValueError(f"dataset {path}: arrays of unequal length or a malformed action array")
         return out
 
-    @classmethod
-    def empty(cls, depth_shape: tuple[int, ...], state_dim: int) -> Dataset:
-        return cls(
-            np.zeros((0, *depth_shape), np.uint8),
-            np.zeros((0, state_dim), np.float32),
-            np.zeros((0, 4), np.float32),
-            np.zeros((0,), np.int64),
-        )
-
 
 def collect(
     env_spec: Any,
