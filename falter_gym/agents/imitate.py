@@ -29,7 +29,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
 from falter_gym.agents.envs import make_env
-from falter_gym.agents.evaluation import map_seed_chunks
+from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
 from falter_gym.config import atomic_write_text, save_yaml
@@ -52,8 +52,10 @@ class Dataset:
     def __len__(self) -> int:
         return len(self.action)
 
-    def concat(self, other: Dataset) -> Dataset:
-        return Dataset(*(np.concatenate([getattr(self, k), getattr(other, k)]) for k in DATASET_KEYS))
+    @classmethod
+    def join(cls, parts: list[Dataset]) -> Dataset:
+        """All ``parts`` in order, concatenated once."""
+        return cls(*(np.concatenate([getattr(p, k) for p in parts]) for k in DATASET_KEYS))
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Compressed ``.npz``, written atomically."""
@@ -137,10 +139,7 @@ def collect(
                 )
             )
             stats.append({"seed": seed, "steps": steps, "success": float(info.get("is_success", False))})
-        data = parts[0]
-        for p in parts[1:]:
-            data = data.concat(p)
-        return data, stats
+        return Dataset.join(parts), stats
     finally:
         env.close()
 
@@ -151,11 +150,7 @@ def collect_parallel(
     parts = map_seed_chunks(
         collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed
     )
-    data, stats = parts[0]
-    for d, s in parts[1:]:
-        data = data.concat(d)
-        stats = stats + s
-    return data, stats
+    return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
 
 def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device) -> dict:
@@ -248,19 +243,14 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     torch.set_num_threads(cfg.torch_threads)
     wall0 = time.perf_counter()
 
-    venv = VecNormalize(
+    # The model's env and the state statistics it is trained with (updated from the dataset, not rollouts).
+    norm = VecNormalize(
         DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], norm_reward=True, training=False
     )
-    model = build_model(train_config_of(cfg), venv)
-    norm = venv
+    model = build_model(train_config_of(cfg), norm)
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
-    val_seeds = list(
-        range(
-            SPLIT_FIRST_SEED["test"] + IMITATION_VALIDATION_OFFSET,
-            SPLIT_FIRST_SEED["test"] + IMITATION_VALIDATION_OFFSET + cfg.validation_episodes,
-        )
-    )
+    val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)
     validation, _ = collect_parallel(cfg, val_seeds, 1.0, None, workers) if val_seeds else (None, [])
 
     if cfg.dataset is not None:
@@ -298,7 +288,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         )
         learner.unlink()
         learner.with_name(f"{learner.stem}_vecnormalize.pkl").unlink()
-        data = data.concat(new)
+        data = Dataset.join([data, new])
         norm.obs_rms["state"].update(new.state.astype(np.float64))
         losses, errors = bc_fit(model, norm, data, cfg, rng, validation)
         log.append(
@@ -310,7 +300,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     data.save(out / "dataset.npz")
     save_normalizer(norm, out / "model_vecnormalize.pkl")
     save_model(model, out / "model.zip")
-    venv.close()
+    norm.close()
     wall = time.perf_counter() - wall0
     atomic_write_text(out / "imitation_log.json", json.dumps(log, indent=2))
     atomic_write_text(

@@ -77,8 +77,6 @@ class EpisodeResult:
         for m in METRICS:
             v = self.metric(m)
             d[m] = v if math.isfinite(v) else None
-        if not math.isfinite(self.min_clearance):
-            d["min_clearance"] = None
         return d
 
 
