@@ -47,6 +47,9 @@ def test_compiled_line_of_sight_matches_the_reference_on_every_segment():
     for _ in range(2000):
         a, b = tuple(rng.integers(0, [14, 17])), tuple(rng.integers(0, [14, 17]))
         assert gridsearch._nb_line_of_sight(occ, a[0], a[1], b[0], b[1]) == line_of_sight(occ, a, b)
+        assert gridsearch.line_of_sight(occ, a, b) == line_of_sight(occ, a, b)
+    # Off-grid endpoints: blocked, as in the reference.
+    assert gridsearch.line_of_sight(occ, (-1, 0), (3, 3)) is line_of_sight(occ, (-1, 0), (3, 3)) is False
 
 
 def test_windowed_rasterisation_matches_the_full_grid():

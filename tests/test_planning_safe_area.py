@@ -11,7 +11,9 @@ from falter_gym.planning import (
     find_safe_area,
     iter_spiral,
     naive_find_safe_area,
+    safe_area,
     scaled_rect_wh,
+    spiral_index,
     spiral_offsets,
 )
 
@@ -49,6 +51,14 @@ def test_spiral_fills_squares_ring_by_ring(radius: int) -> None:
     pts = spiral_offsets((2 * radius + 1) ** 2)
     assert len({tuple(p) for p in pts}) == len(pts)
     assert np.abs(pts).max() == radius
+
+
+def test_spiral_index_inverts_spiral_offsets() -> None:
+    pts = spiral_offsets(61**2)
+    np.testing.assert_array_equal(spiral_index(pts[:, 0], pts[:, 1]), np.arange(len(pts)))
+    # Hand-checked: the 10th point (index 9) is (2, -1); (-2, -2) closes the second cycle at 4 + 16 = 20.
+    assert int(spiral_index(np.array(2), np.array(-1))) == 9
+    assert int(spiral_index(np.array(-2), np.array(-2))) == 20
 
 
 def test_iter_spiral_matches_spiral_offsets() -> None:
@@ -148,6 +158,24 @@ def test_integral_and_naive_scans_agree_on_random_images(step: int) -> None:
             x0, y0, w, h = fast.rect
             assert x0 >= 0 and y0 >= 0 and x0 + w <= shape[1] and y0 + h <= shape[0]
             assert not binary[y0 : y0 + h, x0 : x0 + w].any()
+
+
+@pytest.mark.parametrize("ring_max", [1, 50])
+@pytest.mark.parametrize("step", [1, 2, 3])
+def test_whole_image_search_agrees_with_the_naive_scan(
+    monkeypatch: pytest.MonkeyPatch, step: int, ring_max: int
+) -> None:
+    """Past the first rings the scan switches to the closed-form search; both must give the walk's result."""
+    monkeypatch.setattr(safe_area, "_RING_SEARCH_MAX", ring_max)
+    rng = np.random.default_rng(10 + step)
+    for _ in range(40):
+        shape = (int(rng.integers(8, 60)), int(rng.integers(8, 80)))
+        binary = (rng.random(shape) < rng.uniform(0.0, 0.12)).astype(np.uint8)
+        rect = (int(rng.integers(1, 12)), int(rng.integers(1, 8)))
+        start = (float(rng.uniform(-20, shape[1] + 20)), float(rng.uniform(-20, shape[0] + 20)))
+        assert find_safe_area(binary, rect, start_xy=start, step=step) == naive_find_safe_area(
+            binary, rect, start_xy=start, step=step
+        )
 
 
 def test_invalid_arguments() -> None:

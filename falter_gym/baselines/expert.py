@@ -18,22 +18,21 @@ from typing import Any
 import cv2
 import numpy as np
 
+from falter_gym.baselines.kernels import mark_ray_stretches
 from falter_gym.config import build, load_yaml, param, resolve_preset
+from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
 from falter_gym.perception import remove_small_blobs
 from falter_gym.planning import (
     KalmanState,
-    astar,
     binary_depth,
     camera_to_pixel,
     cubic_interpolate,
     filter_step,
     find_safe_area,
     inflate,
-    line_of_sight,
     pixel_to_camera,
     plan_path_3d,
-    simplify_path,
 )
 from falter_gym.planning.obstacle_map import ObstacleMap, odometry_step, rotate_z
 
@@ -179,6 +178,37 @@ class PlanResult:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass
+class _FrameCache:
+    """One mapping-planner frame's band windows ``(occupied, corner, hidden)`` and their inflations, so
+    that the bands, targets and margins tried in one frame do not recompute them."""
+
+    views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] = field(default_factory=dict)
+    grids: dict[tuple[int, float, bool], np.ndarray] = field(default_factory=dict)
+    cone: np.ndarray | None = None
+    goals: dict[tuple[int, tuple[int, ...], tuple[int, ...]], tuple[int, int] | None] = field(default_factory=dict)
+    _index: tuple[np.ndarray, np.ndarray] | None = None
+
+    def index_grids(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column index arrays of a window of ``shape`` (``np.mgrid``), shared by the frame."""
+        if self._index is None or self._index[0].shape != tuple(shape):
+            self._index = tuple(np.mgrid[0 : shape[0], 0 : shape[1]])  # type: ignore[assignment]
+        assert self._index is not None
+        return self._index
+
+    def inflated(self, band: int, occ: np.ndarray, radius: float, hidden: np.ndarray | None = None) -> np.ndarray:
+        """``occ`` grown by ``radius`` [cells], plus the ``hidden`` cells when given (read-only result)."""
+        key = (band, float(radius), hidden is not None)
+        grid = self.grids.get(key)
+        if grid is None:
+            grid = inflate(occ, radius)
+            if hidden is not None:
+                grid |= hidden
+            grid.flags.writeable = False
+            self.grids[key] = grid
+        return grid
+
+
 def _tilt(roll: float, pitch: float) -> np.ndarray:
     """Rotation ``Ry(pitch) Rx(roll)`` (3, 3) from the tilted body frame to the yaw frame; angles [rad]."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
@@ -270,6 +300,14 @@ class FalterExpert:
         h = int(min(self.plan_wh[1] - 1, max(1, round(bh * sy * k))))
         return w, h
 
+    def _planning_depth(self, raw: np.ndarray) -> np.ndarray:
+        """Clamped depth [m] at the planning resolution from the raw ``(H, W)`` uint8 image."""
+        cam = self.camera
+        metres = depth_to_metres(raw, cam.min_depth, cam.max_depth)
+        if self.plan_wh != (cam.width, cam.height):
+            metres = cv2.resize(metres, self.plan_wh, interpolation=cv2.INTER_NEAREST)
+        return metres
+
     def _project(self, v: np.ndarray) -> tuple[float, float] | None:
         """Pixel [px] at the planning resolution of a yaw-frame vector (forward, left, up), or None."""
         cam = self.camera
@@ -284,17 +322,19 @@ class FalterExpert:
     def plan(self, depth_u8: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
         """One planner frame: ``depth_u8`` (1, H, W) or (H, W) uint8, ``state`` (15,) -> action in [-1, 1]^4."""
         c, cam = self.cfg, self.camera
-        metres = depth_to_metres(np.asarray(depth_u8).reshape(cam.height, cam.width), cam.min_depth, cam.max_depth)
-        depth = metres  # at the planning resolution below
-        if self.plan_wh != (cam.width, cam.height):
-            depth = cv2.resize(metres, self.plan_wh, interpolation=cv2.INTER_NEAREST)
+        raw = np.asarray(depth_u8).reshape(cam.height, cam.width)
         wp, goal, height = state[_WP], state[_GOAL], float(state[_HEIGHT])
         wp_bearing = math.atan2(float(wp[1]), float(wp[0]))
         goal_dist = float(np.hypot(goal[0], goal[1]))
-        min_area = int(round(c.min_blob_area * depth.size))
+        # Obstacle points (tube checks, memory) come from at most ~64 beams across (the thesis's
+        # 3072-beam sensor, ch. 7.1); the spiral search and the 3D A* see the planning resolution.
+        k = self.map_stride
+        coarse = depth_to_metres(raw[::k, ::k], cam.min_depth, cam.max_depth)
+        depth: np.ndarray | None = None
 
         # Close to a visible goal with free space up to it: fly straight at it.
         if goal_dist < c.goal_approach:
+            depth = self._planning_depth(raw)
             gpx = self._project(goal)
             if gpx is not None:
                 w, h = self.rect_wh(3.0 * max(goal_dist, 0.95) / 3.0)
@@ -308,10 +348,13 @@ class FalterExpert:
                     )
 
         if c.planner == "mapping":
-            return self._plan_mapping(metres, state, memory)
+            return self._plan_mapping(coarse, state, memory)
+        if depth is None:
+            depth = self._planning_depth(raw)
+        min_area = int(round(c.min_blob_area * depth.size))
         turn_limit = math.radians(c.turn_in_place_deg)
-        points = self.rays * metres[..., None]
-        points = points[metres < cam.max_depth - 1e-3]
+        near = coarse < cam.max_depth - 1e-3
+        points = self.map_rays[near] * coarse[near][:, None]  # (N, 3) obstacle points, camera frame [m]
         wp_dist = float(np.linalg.norm(wp))
         if wp_dist > 1e-3 and abs(wp_bearing) < math.radians(cam.hfov_deg / 2.0):
             route_clear = self.tube_clearance(points, np.asarray(wp, float), wp_dist + c.route_tube_extra)
@@ -469,20 +512,19 @@ class FalterExpert:
         hc = height + cam_body[2]
         steps = np.arange(0.0, cam.max_depth + 1e-9, c.map_resolution)
         off = cam_body[:2]
-        for k, zc in enumerate(c.band_centres):
-            lo, hi = zc - c.band_half - hc, zc + c.band_half - hc
-            s = rays[:, 2]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t1, t2 = lo / s, hi / s
-            t_lo = np.where(np.abs(s) < 1e-9, np.where((lo <= 0) & (hi >= 0), 0.0, np.inf), np.minimum(t1, t2))
-            t_hi = np.where(np.abs(s) < 1e-9, np.where((lo <= 0) & (hi >= 0), np.inf, -np.inf), np.maximum(t1, t2))
-            t_lo, t_hi = np.maximum(t_lo, 0.0), np.minimum(t_hi, reach - c.map_resolution)
-            inside = (steps[None, :] >= t_lo[:, None]) & (steps[None, :] <= t_hi[:, None])
-            pi, si = np.nonzero(inside)
-            if len(pi) == 0:
-                continue
-            pts = rays[pi, :2] * steps[si, None] + off
-            omap.mark_seen(p + rotate_z(pts, memory.yaw), k)
+        # All bands at once: band k's stretch of each ray is where its height lies in [lo_k, hi_k].
+        centres = np.asarray(c.band_centres, float)[:, None]
+        lo, hi = centres - c.band_half - hc, centres + c.band_half - hc  # (bands, 1)
+        s = rays[None, :, 2]
+        flat = np.abs(s) < 1e-9
+        level = (lo <= 0) & (hi >= 0)  # a level ray stays inside the band it starts in
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = lo / s, hi / s
+        t_lo = np.where(flat, np.where(level, 0.0, np.inf), np.minimum(t1, t2))
+        t_hi = np.where(flat, np.where(level, np.inf, -np.inf), np.maximum(t1, t2))
+        t_lo, t_hi = np.maximum(t_lo, 0.0), np.minimum(t_hi, reach[None, :] - c.map_resolution)
+        assert omap.seen is not None
+        mark_ray_stretches(omap.seen, p, off, rays[:, :2], t_lo, t_hi, steps, memory.yaw, omap.resolution)
         ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
         rr = np.linspace(0.0, cam.copter_width / 2.0 + c.map_margin, 4)
         disc = p + np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
@@ -491,18 +533,16 @@ class FalterExpert:
                 omap.mark_seen(disc, k)
 
     def _plan_mapping(self, depth: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
-        """The mapping planner's frame; ``depth`` (H, W) clamped metres at the camera resolution."""
+        """The mapping planner's frame; ``depth`` clamped metres at the mapping resolution (the camera's,
+        sub-sampled by ``map_stride``)."""
         c, cam = self.cfg, self.camera
         min_area = int(round(c.min_blob_area * depth.size))
         binary = remove_small_blobs(binary_depth(depth, far_m=cam.max_depth, near_m=cam.min_depth), min_area)
         wp, goal, height = np.asarray(state[_WP], float), np.asarray(state[_GOAL], float), float(state[_HEIGHT])
         goal_dist = float(np.hypot(goal[0], goal[1]))
         p = self._localise(state, memory)
-        k = self.map_stride
-        pts = self._map_points(
-            depth[::k, ::k], binary[::k, ::k], p, height, memory, float(state[_ROLL]), float(state[_PITCH])
-        )
-        self._mark_seen(depth[::k, ::k], p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
+        pts = self._map_points(depth, binary, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
+        self._mark_seen(depth, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
         omap = memory.obstacles
         assert omap is not None
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
@@ -526,13 +566,13 @@ class FalterExpert:
             + ([memory.band] if memory.band else [])
             + [k for k in range(1, len(c.band_centres)) if k != memory.band]
         )
-        clears = {k: self._other_band_clears(omap, k, p, targets[0], half) for k in range(1, len(c.band_centres))}
+        frame = _FrameCache()  # band windows and their inflations, this frame
+        clears = self._other_bands_clear(omap, p, targets[0], half, frame)
         if c.vertical_first:
             clear = sorted((k for k, ok in clears.items() if ok), key=lambda k: (k != memory.band, k))
             order = clear + [k for k in order if k not in clear]
         # Prefer a band in which the target itself is reachable; else the nominal band's partial path
         # (up to the free cell nearest the target).
-        views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] = {}  # per band, this frame
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
             for k in order if (require or not self.cfg.prefer_reachable_band) else [0]:
                 if k and k != memory.band and not clears[k]:
@@ -555,7 +595,7 @@ class FalterExpert:
                             memory.side,
                             require,
                             memory.yaw,
-                            views,
+                            frame,
                             squeeze=k == memory.band,
                         )
                         if path_xy is not None:
@@ -612,13 +652,16 @@ class FalterExpert:
             extra={"clearance": clear, "band": memory.band},
         )
 
-    def _other_band_clears(self, omap: ObstacleMap, band: int, p: np.ndarray, target: np.ndarray, half: int) -> bool:
-        """True if the straight corridor toward ``target`` is blocked at cruise height by something that the
-        memory has seen is absent at ``band``'s height (a hanging or low obstacle, not a full-height one).
-        Only the first obstacle along the corridor is judged, up to the copter's width past its far side."""
+    def _other_bands_clear(
+        self, omap: ObstacleMap, p: np.ndarray, target: np.ndarray, half: int, frame: _FrameCache
+    ) -> dict[int, bool]:
+        """Per band ``k >= 1``: True if the straight corridor toward ``target`` is blocked at cruise height
+        by something that the memory has seen is absent at band ``k``'s height (a hanging or low obstacle,
+        not a full-height one). Only the first obstacle along the corridor is judged, up to the copter's
+        width past its far side."""
         c, cam = self.cfg, self.camera
+        others = range(1, len(c.band_centres))
         occ0, lo = omap.window(0, p, half, c.map_min_hits)
-        occk, _ = omap.window(band, p, half, c.map_min_hits)
         a = omap.to_cell(p) - lo
         b = np.clip(omap.to_cell(target) - lo, 0, occ0.shape[0] - 1)
         corridor = np.zeros(occ0.shape, np.uint8)
@@ -627,20 +670,25 @@ class FalterExpert:
         corridor = corridor.astype(bool)
         blocked = occ0 & corridor
         if not blocked.any():
-            return False
+            return dict.fromkeys(others, False)
         # Only the first obstacle on the corridor counts (the next one may need another height): its
         # blocked cells up to the first gap along the corridor wider than the copter.
-        rr, cc = np.mgrid[0 : occ0.shape[0], 0 : occ0.shape[1]]
+        rr, cc = frame.index_grids(occ0.shape)
         axis = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
         along = (rr - a[0]) * axis[0] + (cc - a[1]) * axis[1]  # [cells]
         d = np.sort(along[blocked])
         gap = np.flatnonzero(np.diff(d) > width)
         end = d[gap[0]] if len(gap) else d[-1]
         first = corridor & (along <= end + width / 2.0)
-        if (occk & first).any():
-            return False
-        unseen_k, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
-        return not bool((unseen_k & blocked & first).any())  # the gap at that height has been observed
+        out = {}
+        for k in others:
+            occk, _ = omap.window(k, p, half, c.map_min_hits)
+            if (occk & first).any():
+                out[k] = False
+                continue
+            unseen_k, _ = omap.window(k, p, half, 10**6, unseen_blocks=True)
+            out[k] = not bool((unseen_k & blocked & first).any())  # the gap at that height has been observed
+        return out
 
     @staticmethod
     def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
@@ -652,7 +700,7 @@ class FalterExpert:
         return 0 if abs(cross) < 0.15 else (1 if cross > 0 else -1)
 
     def _band_view(
-        self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, yaw: float
+        self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, yaw: float, frame: _FrameCache
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One band's window around ``p``: occupied cells, the window's corner cell, and the cells that
         block only because they were never observed (None when ``known_space_only`` is off). Unobserved
@@ -664,14 +712,15 @@ class FalterExpert:
         if not c.known_space_only or omap.seen is None:
             return occ, lo, None
         unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
-        rr, cc = np.mgrid[0 : occ.shape[0], 0 : occ.shape[1]]
-        ctr = omap.to_cell(p) - lo
-        dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
-        rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
-        dist = np.hypot(dx, dy)
-        own = cam.copter_width / 2.0 + c.map_margin  # the copter's own disc is not ahead of it
-        cone = (rel < math.radians(cam.hfov_deg / 2.0)) & (dist < cam.max_depth + 0.5) & (dist > own)
-        return occ, lo, unseen & ~cone
+        if frame.cone is None:  # the same for every band: the window's centre and the yaw are
+            rr, cc = frame.index_grids(occ.shape)
+            ctr = omap.to_cell(p) - lo
+            dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
+            rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
+            dist = np.hypot(dx, dy)
+            own = cam.copter_width / 2.0 + c.map_margin  # the copter's own disc is not ahead of it
+            frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & (dist < cam.max_depth + 0.5) & (dist > own)
+        return occ, lo, unseen & ~frame.cone
 
     def _band_path(
         self,
@@ -685,7 +734,7 @@ class FalterExpert:
         side: int = 0,
         require_goal: bool = False,
         yaw: float = 0.0,
-        views: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray | None]] | None = None,
+        frame: _FrameCache | None = None,
         squeeze: bool = True,
     ) -> np.ndarray | None:
         """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
@@ -695,24 +744,24 @@ class FalterExpert:
         copter's radius) may still plan out; without it (a band the copter would change height into, in
         place) the start must be clear with the full margin."""
         c, cam = self.cfg, self.camera
-        view = views.get(band) if views is not None else None
+        frame = frame if frame is not None else _FrameCache()
+        view = frame.views.get(band)
         if view is None:
-            view = self._band_view(omap, band, p, half, yaw)
-            if views is not None:
-                views[band] = view
+            view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame)
         occ, lo, hidden = view
-        grid = inflate(occ, radius)
-        if hidden is not None:
-            grid |= hidden
+        grid = frame.inflated(band, occ, radius, hidden)
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
         if grid[start]:
             if not squeeze:
                 return None
-            grid = inflate(occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out with less margin
+            grid = frame.inflated(band, occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out, less margin
             if grid[start]:
                 return None
         wanted = omap.to_cell(wp_odom) - lo
-        goal_cell = self._window_goal(grid, wanted, start)
+        key = (id(grid), tuple(int(v) for v in wanted), start)  # grids live as long as the frame
+        if key not in frame.goals:
+            frame.goals[key] = self._window_goal(grid, wanted, start)
+        goal_cell = frame.goals[key]
         if goal_cell is None:
             return None
         if require_goal and np.hypot(*(np.asarray(goal_cell) - np.clip(wanted, 0, grid.shape[0] - 1))) > 1.5:
@@ -722,27 +771,27 @@ class FalterExpert:
             rest = [r for r in rest if 0 <= r[0] < grid.shape[0] and 0 <= r[1] < grid.shape[1]]
             if rest:
                 chain = [start, *rest, goal_cell]
-                if all(line_of_sight(grid, a, b) for a, b in zip(chain[:-1], chain[1:])) and (
+                if all(gridsearch.line_of_sight(grid, a, b) for a, b in zip(chain[:-1], chain[1:])) and (
                     np.hypot(*np.subtract(rest[0], start)) > 2
                 ):
                     return omap.to_xy(np.asarray(chain) + lo)
-        if line_of_sight(grid, start, goal_cell):
+        if gridsearch.line_of_sight(grid, start, goal_cell):
             cells = [start, goal_cell]
         else:
             found = None
             if side:
                 # Keep detouring on the committed side: close the other half-plane beyond the copter.
-                rr, cc = np.mgrid[0 : grid.shape[0], 0 : grid.shape[1]]
+                rr, cc = frame.index_grids(grid.shape)
                 lr, lc = goal_cell[0] - start[0], goal_cell[1] - start[1]
                 cross = lc * (rr - start[0]) - lr * (cc - start[1])  # > 0: left of start -> goal (x=col, y=row)
                 along = lc * (cc - start[1]) + lr * (rr - start[0])
                 wrong = (np.sign(cross) == -side) & (along > 0) & (np.abs(cross) > 2 * np.hypot(lr, lc))
-                found = astar(grid | wrong, start, goal_cell)
+                found = gridsearch.astar(grid | wrong, start, goal_cell)
             if found is None:
-                found = astar(grid, start, goal_cell)
+                found = gridsearch.astar(grid, start, goal_cell)
             if found is None:
                 return None
-            cells = simplify_path(grid, found)
+            cells = gridsearch.simplify_path(grid, found)
         return omap.to_xy(np.asarray(cells) + lo)
 
     @staticmethod

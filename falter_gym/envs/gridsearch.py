@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from falter_gym.planning import astar as _astar_reference
+from falter_gym.planning import line_of_sight as _los_reference
 from falter_gym.planning import simplify_path as _simplify_reference
 
 try:
@@ -267,3 +268,15 @@ def simplify_path(occupancy: np.ndarray, path: list[Cell]) -> list[Cell]:
     if cells[:, 0].min() < 0 or cells[:, 0].max() >= rows or cells[:, 1].min() < 0 or cells[:, 1].max() >= cols:
         return _simplify_reference(occupancy, path)  # off-grid cells: the reference's rules
     return [path[int(k)] for k in _nb_simplify(occ, cells)]
+
+
+def line_of_sight(occupancy: np.ndarray, a: Cell, b: Cell) -> bool:
+    """Exactly :func:`falter_gym.planning.line_of_sight`, compiled (off-grid endpoints give ``False``)."""
+    occ = np.asarray(occupancy, dtype=bool)
+    rows, cols = occ.shape
+    for r, c in (a, b):
+        if not (0 <= int(r) < rows and 0 <= int(c) < cols):
+            return False
+    if not HAVE_NUMBA:  # pragma: no cover
+        return _los_reference(occ, a, b)
+    return bool(_nb_line_of_sight(np.ascontiguousarray(occ), int(a[0]), int(a[1]), int(b[0]), int(b[1])))

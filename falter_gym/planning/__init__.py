@@ -44,6 +44,7 @@ from falter_gym.planning.safe_area import (
     iter_spiral,
     naive_find_safe_area,
     scaled_rect_wh,
+    spiral_index,
     spiral_offsets,
 )
 
@@ -85,6 +86,7 @@ __all__ = [
     "scaled_rect_wh",
     "segment_cells",
     "simplify_path",
+    "spiral_index",
     "spiral_offsets",
     "update",
 ]

@@ -36,13 +36,16 @@ class ObstacleMap:
             np.zeros((len(band_centres), n, n), bool),
         )
 
-    def mark_seen(self, xy: np.ndarray, band: int | None = None) -> None:
-        """Mark the cells of ``(N, 2)`` odometry points [m] as observed in ``band`` (all bands if None)."""
+    def mark_seen(self, xy: np.ndarray, band: int | np.ndarray | None = None) -> None:
+        """Mark the cells of ``(N, 2)`` odometry points [m] as observed in ``band``: one band index, one
+        per point (``(N,)`` ints), or all bands if None."""
         assert self.seen is not None
         rc = self.to_cell(np.asarray(xy, float).reshape(-1, 2))
-        ok = (rc >= 0).all(axis=1) & (rc < self.size).all(axis=1)
+        ok = (rc[:, 0] >= 0) & (rc[:, 1] >= 0) & (rc[:, 0] < self.size) & (rc[:, 1] < self.size)
         if band is None:
             self.seen[:, rc[ok, 0], rc[ok, 1]] = True
+        elif np.ndim(band):
+            self.seen[np.asarray(band)[ok], rc[ok, 0], rc[ok, 1]] = True
         else:
             self.seen[band, rc[ok, 0], rc[ok, 1]] = True
 
@@ -71,7 +74,8 @@ class ObstacleMap:
         for k, centre in enumerate(self.band_centres):
             sel = np.abs(z - centre) <= self.band_half
             if sel.any():
-                np.add.at(self.counts[k], (rc[sel, 0], rc[sel, 1]), 1)
+                cells, hits = np.unique(rc[sel, 0] * self.size + rc[sel, 1], return_counts=True)
+                self.counts[k].flat[cells] += hits.astype(self.counts.dtype)
 
     def window(
         self, band: int, centre_xy: np.ndarray, half_cells: int, min_hits: int, unseen_blocks: bool = False

@@ -27,6 +27,8 @@ THESIS_IMAGE_WH = (640, 480)
 """Image size the thesis's rectangle refers to [px]."""
 
 _DIRECTIONS: tuple[tuple[int, int], ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))  # right, down, left, up
+_RING_SEARCH_MAX = 4096
+"""Spiral points tested ring by ring before :func:`find_safe_area` switches to the whole-image search."""
 
 
 @dataclass(frozen=True)
@@ -89,6 +91,36 @@ def spiral_offsets(n: int) -> np.ndarray:
     directions = np.array(_DIRECTIONS, dtype=np.int64)[np.arange(2 * pairs) % 4]
     moves = np.repeat(directions, lengths, axis=0)[:moves_needed]
     return np.vstack([np.zeros((1, 2), dtype=np.int64), np.cumsum(moves, axis=0)])
+
+
+def spiral_index(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """Position of integer offsets ``(dx, dy)`` [steps] in the spiral of :func:`spiral_offsets` (closed form).
+
+    Cycle ``m`` (legs right, down, left, up of lengths ``2m+1, 2m+1, 2m+2, 2m+2``) starts at
+    ``(-m, -m)`` after ``4m^2 + 2m`` moves; each offset lies on exactly one leg of one cycle.
+
+    Returns:
+        int64 array of spiral positions (``0`` for the start), the broadcast shape of the inputs.
+    """
+    x, y = np.broadcast_arrays(np.asarray(dx, np.int64), np.asarray(dy, np.int64))
+    out = np.zeros(x.shape, np.int64)
+
+    def moves(m: np.ndarray) -> np.ndarray:
+        return 4 * m * m + 2 * m
+
+    m = -y  # right leg: y = -m, x in [1 - m, m + 1]
+    sel = (y <= 0) & (x >= 1 - m) & (x <= m + 1)
+    out[sel] = (moves(m) + x + m)[sel]
+    m = x - 1  # down leg: x = m + 1, y in [1 - m, m + 1]
+    sel = (x >= 1) & (y >= 1 - m) & (y <= m + 1)
+    out[sel] = (moves(m) + (2 * m + 1) + y + m)[sel]
+    m = y - 1  # left leg: y = m + 1, x in [-m - 1, m]
+    sel = (y >= 1) & (x >= -m - 1) & (x <= m)
+    out[sel] = (moves(m) + 2 * (2 * m + 1) + m + 1 - x)[sel]
+    m = -x - 1  # up leg: x = -m - 1, y in [-m - 1, m]
+    sel = (x <= -1) & (y >= -m - 1) & (y <= m)
+    out[sel] = (moves(m) + 2 * (2 * m + 1) + (2 * m + 2) + m + 1 - y)[sel]
+    return out
 
 
 def iter_spiral(start_xy: tuple[int, int], step: int = 1) -> Iterator[tuple[int, int]]:
@@ -168,8 +200,9 @@ def find_safe_area(
     (sx, sy), (xmin, xmax, ymin, ymax), n_total = prepared
     w, h = int(rect_wh[0]), int(rect_wh[1])
     integral = cv2.integral((binary != 0).astype(np.uint8), sdepth=cv2.CV_32S)
+    # Near the start (the usual case), whole spiral rings in batches until one holds a free candidate.
     done, radius = 0, 0
-    while done < n_total:
+    while done < min(n_total, _RING_SEARCH_MAX):
         upto = min((2 * radius + 1) ** 2, n_total)
         offsets = spiral_offsets(upto)[done:]
         xs, ys = sx + offsets[:, 0] * step, sy + offsets[:, 1] * step
@@ -182,7 +215,25 @@ def find_safe_area(
             i = int(free[0])
             return _result(int(xs[i]), int(ys[i]), rect_wh, done + i + 1)
         done, radius = upto, max(1, 2 * radius)
-    return None
+    if done >= n_total:
+        return None
+    # Further out: every valid candidate of the step lattice at once, the first free one in spiral order
+    # by its closed-form spiral position (the same result as walking on, in O(W H) whatever the image).
+    kx = np.arange(-((sx - xmin) // step), (xmax - sx) // step + 1)
+    ky = np.arange(-((sy - ymin) // step), (ymax - sy) // step + 1)
+    x0, y0 = sx + kx * step - w // 2, sy + ky * step - h // 2
+    count = (
+        integral[np.ix_(y0 + h, x0 + w)]
+        - integral[np.ix_(y0, x0 + w)]
+        - integral[np.ix_(y0 + h, x0)]
+        + integral[np.ix_(y0, x0)]
+    )
+    jy, jx = np.nonzero(count == 0)
+    if not jy.size:
+        return None
+    order = spiral_index(kx[jx], ky[jy])
+    i = int(np.argmin(order))
+    return _result(int(sx + kx[jx[i]] * step), int(sy + ky[jy[i]] * step), rect_wh, int(order[i]) + 1)
 
 
 def naive_find_safe_area(

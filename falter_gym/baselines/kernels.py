@@ -1,0 +1,120 @@
+"""Compiled inner loops of the expert's mapping planner, each beside its numpy reference.
+
+The expert marks, every frame, the floor cells that each sub-sampled camera ray looked through in each
+height band (tens of thousands of sample points). The numpy reference builds every sample point; the
+numba loop walks the same samples with the same floating-point operations in the same order, so both
+mark *identical* cells (``tests/test_expert_kernels.py``). Without numba the reference is used.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+try:
+    from numba import njit as _njit
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover - exercised only where numba is missing
+    HAVE_NUMBA = False
+
+
+def _jit(fn):  # type: ignore[no-untyped-def]
+    return _njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
+
+
+def mark_ray_stretches_reference(
+    seen: np.ndarray,
+    origin: np.ndarray,
+    offset: np.ndarray,
+    rays_xy: np.ndarray,
+    t_lo: np.ndarray,
+    t_hi: np.ndarray,
+    steps: np.ndarray,
+    yaw: float,
+    resolution: float,
+) -> None:
+    """Mark ``seen[b]`` cells along each ray's stretch ``t_lo[b, r] <= t <= t_hi[b, r]``.
+
+    Args:
+        seen: ``(bands, n, n)`` bool, updated in place; cell ``(row, col)`` covers
+            ``floor(y / resolution) + n // 2``, ``floor(x / resolution) + n // 2`` (as ``ObstacleMap``).
+        origin: ``(2,)`` copter position in the map frame [m].
+        offset: ``(2,)`` camera position relative to the copter, yaw frame [m].
+        rays_xy: ``(R, 2)`` horizontal components of the rays (yaw frame) per metre of range.
+        t_lo, t_hi: ``(bands, R)`` range [m] of the stretch of each ray inside each band.
+        steps: ``(S,)`` ascending sample ranges [m].
+        yaw: heading [rad] from the yaw frame to the map frame.
+        resolution: cell edge [m].
+    """
+    inside = (steps >= t_lo[..., None]) & (steps <= t_hi[..., None])  # (bands, rays, steps)
+    bi, ri, si = np.nonzero(inside)
+    if len(ri) == 0:
+        return
+    x = rays_xy[ri, 0] * steps[si] + offset[0]
+    y = rays_xy[ri, 1] * steps[si] + offset[1]
+    c, s = math.cos(yaw), math.sin(yaw)
+    wx, wy = origin[0] + (c * x - s * y), origin[1] + (s * x + c * y)
+    half = seen.shape[1] // 2
+    row = np.floor(wy / resolution).astype(np.int64) + half
+    col = np.floor(wx / resolution).astype(np.int64) + half
+    n = seen.shape[1]
+    ok = (row >= 0) & (col >= 0) & (row < n) & (col < n)
+    seen[bi[ok], row[ok], col[ok]] = True
+
+
+@_jit
+def _nb_mark(seen, ox, oy, fx, fy, rx, ry, t_lo, t_hi, steps, c, s, resolution):  # type: ignore[no-untyped-def]
+    bands, rays = t_lo.shape
+    n = seen.shape[1]
+    half = n // 2
+    for b in range(bands):
+        for r in range(rays):
+            lo, hi = t_lo[b, r], t_hi[b, r]
+            for t in steps:
+                if t > hi:
+                    break
+                if t < lo:
+                    continue
+                x = rx[r] * t + fx
+                y = ry[r] * t + fy
+                wx = ox + (c * x - s * y)
+                wy = oy + (s * x + c * y)
+                row = int(np.floor(wy / resolution)) + half
+                col = int(np.floor(wx / resolution)) + half
+                if 0 <= row < n and 0 <= col < n:
+                    seen[b, row, col] = True
+
+
+def mark_ray_stretches(
+    seen: np.ndarray,
+    origin: np.ndarray,
+    offset: np.ndarray,
+    rays_xy: np.ndarray,
+    t_lo: np.ndarray,
+    t_hi: np.ndarray,
+    steps: np.ndarray,
+    yaw: float,
+    resolution: float,
+) -> None:
+    """Exactly :func:`mark_ray_stretches_reference` (same cells), compiled; ``steps`` must ascend."""
+    if not HAVE_NUMBA:  # pragma: no cover
+        mark_ray_stretches_reference(seen, origin, offset, rays_xy, t_lo, t_hi, steps, yaw, resolution)
+        return
+    rays = np.asarray(rays_xy, float)
+    _nb_mark(
+        seen,
+        float(origin[0]),
+        float(origin[1]),
+        float(offset[0]),
+        float(offset[1]),
+        np.ascontiguousarray(rays[:, 0]),
+        np.ascontiguousarray(rays[:, 1]),
+        np.ascontiguousarray(t_lo, dtype=float),
+        np.ascontiguousarray(t_hi, dtype=float),
+        np.ascontiguousarray(steps, dtype=float),
+        math.cos(yaw),
+        math.sin(yaw),
+        float(resolution),
+    )
