@@ -134,3 +134,65 @@ def test_thesis_preset_and_bad_keys():
     assert cfg.planning_image_wh == (640, 480) and cfg.far_levels == (3.0,) and cfg.rect_margin == 1.0
     with pytest.raises(ConfigError, match="expert.far_level"):
         load_expert_config("default", far_level=[3.0])
+
+
+def test_known_floor_map_walls_are_in_the_memory_where_the_world_has_them():
+    """The walls of the known floor map (DESIGN.md) are in the memory from the first frame, placed in the
+    odometry frame (origin at the start) from the goal's position on the map."""
+    env = gym.make("falter_gym/Rooms-v0")
+    obs, _ = env.reset(seed=1_000_003)
+    world = env.unwrapped.world
+    _, (memory,) = FalterExpert.from_env(env).predict(obs)
+    omap = memory.obstacles
+    assert omap is not None and omap.known is not None
+    start = np.asarray(world.start, float)[:2]
+    fm = world.floor_map
+    walls = fm.cells_to_world(np.argwhere(fm.occupancy))
+    free = fm.cells_to_world(np.argwhere(~fm.inflated(0.3).occupancy))
+    wall_cells = omap.to_cell(walls - start)
+    free_cells = omap.to_cell(free - start)
+    assert omap.known[wall_cells[:, 0], wall_cells[:, 1]].all()
+    assert not omap.known[free_cells[:, 0], free_cells[:, 1]].any()
+    occ, lo = omap.window(2, start - start, 20, 2)  # known walls block every height band
+    near = omap.known[lo[0] : lo[0] + 41, lo[1] : lo[1] + 41]
+    assert near.any() and occ[near].all()
+    _, (blind,) = FalterExpert.from_env(env, load_expert_config(use_floor_map=False)).predict(obs)
+    assert blind.known_map is None and blind.obstacles is not None and blind.obstacles.known is None
+    env.close()
+
+
+def test_known_maps_come_from_each_env_of_a_vec_env():
+    venv = make_vec_env("falter_gym/Rooms-v0", n_envs=2, seed=1_000_010)
+    obs = venv.reset()
+    _, memory = FalterExpert.from_env(venv).predict(obs, episode_start=np.ones(2, bool))
+    goals = [w.goal[:2] for w in venv.get_attr("world")]
+    assert not np.allclose(goals[0], goals[1])
+    for mem, goal in zip(memory, goals):
+        assert mem.known_map is not None
+        np.testing.assert_allclose(mem.known_map.goal_xy, goal)
+    venv.close()
+
+
+def test_a_stuck_copter_retreats_along_its_own_trail_not_straight_back():
+    """Hand-made L-shaped trail: east 1 m from (0, 0), then north 1 m. Stuck at its end (1, 1) facing
+    north (yaw pi/2), the copter flies back down the north leg (body: backwards), not diagonally at the
+    trail's start through the corner it came around; after the backtrack distance it plans again."""
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env, load_expert_config(backtrack_distance=0.6))
+    east = [(0.1 * i, 0.0, 1.5) for i in range(11)]
+    north = [(1.0, 0.1 * i, 1.5) for i in range(1, 11)]
+    memory = ExpertMemory(trail=east + north, yaw=np.pi / 2, backtrack_left=0.6)
+    action = expert._retreat(np.array([1.0, 1.0]), 1.5, memory)
+    assert action is not None
+    assert action[0] < -0.1 and abs(action[1]) < 1e-6 and action[3] == 0.0  # straight back, no turn
+    # Retreating eats the trail up as the copter passes its points; it ends 0.6 m of trail later.
+    memory2 = ExpertMemory(trail=east + north, yaw=np.pi / 2, backtrack_left=0.6)
+    for y in np.arange(0.95, 0.0, -0.1):
+        action = expert._retreat(np.array([1.0, y]), 1.5, memory2)
+        if action is None:
+            break
+        assert action[0] < 0.0 and abs(action[1]) < 1e-6
+    assert 0.35 < y < 0.75  # 0.6 m eaten: the north leg's points from 1.0 m down to ~0.5 m (reach 0.2 m)
+    assert memory2.trail[-1][0] == 1.0 and memory2.trail[-1][1] < y
+    assert memory2.backtrack_left == 0.0 and memory2.path is None
+    env.close()

@@ -6,3 +6,11 @@ rect_margin: 1.3
 far_levels: [3.0, 2.4, 1.9, 1.5]
 min_blob_area: 0.002
 kalman_sensor_var: 2.0
+# Mapping planner (session 3): walls of the known floor map in the memory from the start, turn toward
+# the path before flying it beyond the current frame's tube check (25 deg), never plan closer than 0.07 m
+# (half a map cell's diagonal) beyond the guard radius, and back off along the own trail when stuck.
+use_floor_map: true
+map_turn_first_deg: 25.0
+min_margin: 0.07
+stuck_frames: 45
+backtrack_distance: 1.5

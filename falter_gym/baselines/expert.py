@@ -12,6 +12,7 @@ free rectangle exists at all it brakes and turns toward the more open side inste
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -50,6 +51,9 @@ class ExpertConfig:
         choices=("mapping", "situational"),
     )
     use_compass: bool = param(True, "heading from the state's compass entries (else dead-reckoned yaw rate)")
+    use_floor_map: bool = param(
+        True, "start each episode's memory with the walls of the known floor map (DESIGN.md: walls and doors)"
+    )
     map_resolution: float = param(0.1, "obstacle memory cell [m]", low=0.02, high=0.5)
     map_extent: float = param(64.0, "obstacle memory side length, centred on the start [m]", low=4.0)
     band_centres: tuple[float, ...] = param((1.5, 0.7, 2.3), "flight heights planned for, nominal first [m]", low=0.2)
@@ -57,6 +61,19 @@ class ExpertConfig:
     map_min_hits: int = param(2, "points per cell before it counts as occupied", low=1)
     map_window: float = param(3.5, "half side of the local planning window [m]", low=1.0)
     map_margin: float = param(0.15, "clearance beyond the guard radius in the map planner [m]", low=0.0)
+    min_margin: float = param(
+        0.07, "the smallest clearance beyond the guard radius tried before a band counts as blocked [m]", low=0.0
+    )
+    stuck_frames: int = param(
+        45, "map-planner frames braking in a row before the copter backs off along its own trail", low=1
+    )
+    backtrack_distance: float = param(
+        1.5, "how far back along its own flown trail (known free space) a stuck copter retreats [m]", low=0.2
+    )
+    backtrack_speed: float = param(0.3, "speed of the retreat, fraction of max_speed", low=0.05, high=1.0)
+    escape_radius: float = param(
+        0.4, "a start inside a mapped obstacle's inflation plans out via the nearest free cell this near [m]", low=0.0
+    )
     plan_ahead: float = param(3.0, "plan toward a point this far along the waypoint's direction [m]", low=0.5)
     known_space_only: bool = param(True, "plan only through floor cells the camera has looked through")
     prefer_reachable_band: bool = param(
@@ -68,7 +85,7 @@ class ExpertConfig:
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
     )
     map_turn_first_deg: float = param(
-        35.0, "path bearing beyond which the copter mostly turns first [deg]", low=5.0, high=180.0
+        25.0, "path bearing beyond which the copter mostly turns first [deg]", low=5.0, high=180.0
     )
     height_tolerance: float = param(0.15, "height error beyond which horizontal motion waits [m]", low=0.02)
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
@@ -123,6 +140,25 @@ def load_expert_config(name_or_path: str = "default", **overrides: Any) -> Exper
     return build(ExpertConfig, data, prefix="expert.")
 
 
+@dataclass(frozen=True)
+class KnownMap:
+    """What is known before an episode starts (DESIGN.md): the floor map (walls and doors only, no
+    clutter) and where the goal lies on it, which ties the map to the copter's odometry frame."""
+
+    walls: np.ndarray
+    """``(K, 2)`` world centres [m] of the floor map's wall cells (at the memory's resolution, each lands
+    in one memory cell and a wall stays gap-free)."""
+    goal_xy: np.ndarray
+    """``(2,)`` world position of the goal [m]."""
+
+    @classmethod
+    def of_world(cls, world: Any) -> KnownMap:
+        """From a :class:`falter_gym.envs.world.World`: its ``floor_map`` and ``goal`` only."""
+        fm = world.floor_map
+        centres = fm.cells_to_world(np.argwhere(fm.occupancy))
+        return cls(centres, np.asarray(world.goal, float)[:2].copy())
+
+
 @dataclass
 class ExpertMemory:
     """The expert's recurrent state for one env: the spiral's last end point and the Kalman state."""
@@ -142,6 +178,13 @@ class ExpertMemory:
     path: np.ndarray | None = None
     margin: float = 0.0
     side: int = 0
+    known_map: KnownMap | None = None
+    trail: list[tuple[float, float, float]] = field(default_factory=list)
+    """Flown positions ``(x, y, height)`` [m] in the odometry frame, one per ``map_resolution`` moved."""
+    stuck: int = 0
+    brake_height: float | None = None
+    backtrack_left: float = 0.0
+    """Distance [m] still to retreat along the trail (0: not retreating)."""
 
 
 @dataclass(frozen=True)
@@ -209,6 +252,10 @@ class _FrameCache:
         return grid
 
 
+_RETREAT_LOOKAHEAD = 0.4
+"""How far along the trail a retreating copter steers ahead of its nearest trail point [m]."""
+
+
 def _tilt(roll: float, pitch: float) -> np.ndarray:
     """Rotation ``Ry(pitch) Rx(roll)`` (3, 3) from the tilted body frame to the yaw frame; angles [rad]."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
@@ -238,6 +285,8 @@ class FalterExpert:
         self.map_stride = max(1, camera.width // 64)
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
         self._memory: list[ExpertMemory] = []
+        self.known_maps: Callable[[int], KnownMap] | None = None
+        """Env index -> that env's :class:`KnownMap` at its current episode; set by :meth:`from_env`."""
 
     @classmethod
     def from_env(cls, env: Any, config: ExpertConfig | str | None = "default") -> FalterExpert:
@@ -263,7 +312,12 @@ class FalterExpert:
         )
         if isinstance(config, str):
             config = load_expert_config(config)
-        return cls(camera, config)
+        expert = cls(camera, config)
+        if hasattr(env, "get_attr"):
+            expert.known_maps = lambda i: KnownMap.of_world(env.get_attr("world", [i])[0])
+        else:
+            expert.known_maps = lambda i: KnownMap.of_world(base.world)
+        return expert
 
     # ------------------------------------------------------------------ SB3 API
     def predict(
@@ -278,15 +332,18 @@ class FalterExpert:
         if single:
             depth, vec = depth[None], vec[None]
         n = vec.shape[0]
-        memory = list(state) if state is not None else [ExpertMemory() for _ in range(n)]
-        if len(memory) != n:
-            memory = [ExpertMemory() for _ in range(n)]
-        if episode_start is not None:
+        memory = list(state) if state is not None and len(state) == n else [self.new_memory(i) for i in range(n)]
+        if episode_start is not None and state is not None:
             for i, start in enumerate(np.asarray(episode_start, dtype=bool).reshape(-1)[:n]):
                 if start:
-                    memory[i] = ExpertMemory()
+                    memory[i] = self.new_memory(i)
         actions = np.stack([self.plan(depth[i], vec[i], memory[i]).action for i in range(n)])
         return (actions[0] if single else actions), tuple(memory)
+
+    def new_memory(self, env_index: int = 0) -> ExpertMemory:
+        """A fresh memory for an episode starting in env ``env_index`` (with its known floor map)."""
+        use_map = self.cfg.use_floor_map and self.cfg.planner == "mapping" and self.known_maps is not None
+        return ExpertMemory(known_map=self.known_maps(env_index) if use_map else None)  # type: ignore[misc]
 
     # ------------------------------------------------------------------ one frame
     def rect_wh(self, far: float) -> tuple[int, int]:
@@ -457,6 +514,9 @@ class FalterExpert:
             memory.goal_odom = rotate_z(goal_y[:2], heading)
             c = self.cfg
             memory.obstacles = ObstacleMap.empty(c.map_extent, c.map_resolution, c.band_centres, c.band_half)
+            if memory.known_map is not None:  # odometry = world - offset: the goal is fixed in both
+                offset = memory.known_map.goal_xy - memory.goal_odom
+                memory.obstacles.add_known(memory.known_map.walls - offset)
         else:
             memory.yaw = (
                 heading if self.cfg.use_compass else odometry_step(memory.yaw, memory.yaw_rate, rate, self.camera.dt)
@@ -545,6 +605,14 @@ class FalterExpert:
         self._mark_seen(depth, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
         omap = memory.obstacles
         assert omap is not None
+        if memory.stuck >= c.stuck_frames and len(memory.trail) > 1:
+            memory.backtrack_left, memory.stuck = c.backtrack_distance, 0
+        if memory.backtrack_left > 0.0:
+            retreat = self._retreat(p, height, memory)
+            if retreat is not None:
+                return PlanResult(retreat, binary, mode="backtrack")
+        if not memory.trail or math.dist(memory.trail[-1][:2], p) >= c.map_resolution:
+            memory.trail.append((float(p[0]), float(p[1]), height))
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
         nominal = height + float(wp[2])
         res = c.map_resolution
@@ -579,7 +647,7 @@ class FalterExpert:
                     continue
                 path_xy = None
                 for target in targets:
-                    ladder = (c.map_margin, c.map_margin / 3.0, 0.0)
+                    ladder = tuple(dict.fromkeys((c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)))
                     if memory.path is not None and k == memory.band:  # keep the current detour's margin first
                         ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
                     for margin in ladder:
@@ -610,9 +678,7 @@ class FalterExpert:
                 break
         if best is None:
             memory.path = None
-            return PlanResult(
-                self._brake_and_turn(depth, math.atan2(wp[1], wp[0]), height, memory), binary, mode="brake"
-            )
+            return PlanResult(self._map_brake(depth, math.atan2(wp[1], wp[0]), height, memory), binary, mode="brake")
         _, memory.band, path_xy, target_h = best
         memory.path = path_xy
         memory.side = self._detour_side(path_xy, p)
@@ -632,8 +698,8 @@ class FalterExpert:
         if abs(bearing) < math.radians(25):  # the current frame checks the path at the target height
             clear = self.tube_clearance(pts - np.array([0.0, 0.0, dz]), direction, c.slow_clearance, memory.margin)
         if clear < c.stop_clearance:  # (keeps the side of a turn already under way: no dithering)
-            return PlanResult(self._brake_and_turn(depth, bearing, height, memory), binary, mode="brake")
-        memory.turn = 0.0
+            return PlanResult(self._map_brake(depth, bearing, height, memory), binary, mode="brake")
+        memory.turn, memory.stuck, memory.brake_height = 0.0, 0, None
         # Known-free space around the path: fly the path direction itself (sideways too), slower while the
         # camera does not yet look along it, and turn the camera toward it.
         speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
@@ -751,12 +817,36 @@ class FalterExpert:
         occ, lo, hidden = view
         grid = frame.inflated(band, occ, radius, hidden)
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
+        origin: tuple[int, ...] | None = None
         if grid[start]:
             if not squeeze:
                 return None
-            grid = frame.inflated(band, occ, cam.copter_width / 2.0 / c.map_resolution)  # squeeze out, less margin
+            grid = frame.inflated(band, occ, (cam.copter_width / 2.0 + c.min_margin) / c.map_resolution)  # squeeze
             if grid[start]:
-                return None
+                # Inside even the copter's own radius of a mapped obstacle (e.g. beside a known wall,
+                # whose map cells are wider than the wall): plan out from the nearest free cell.
+                escape = self._nearest_free(grid, start, c.escape_radius / c.map_resolution)
+                if escape is None:
+                    return None
+                origin, start = start, escape
+        if origin is not None:
+            found = self._band_path_from(omap, grid, start, wp_odom, lo, previous, side, require_goal, frame)
+            return None if found is None else np.vstack([omap.to_xy(np.asarray(origin) + lo), found])
+        return self._band_path_from(omap, grid, start, wp_odom, lo, previous, side, require_goal, frame)
+
+    def _band_path_from(
+        self,
+        omap: ObstacleMap,
+        grid: np.ndarray,
+        start: tuple[int, ...],
+        wp_odom: np.ndarray,
+        lo: np.ndarray,
+        previous: np.ndarray | None,
+        side: int,
+        require_goal: bool,
+        frame: _FrameCache,
+    ) -> np.ndarray | None:
+        """:meth:`_band_path` from a free ``start`` cell of the window ``grid`` (corner cell ``lo``)."""
         wanted = omap.to_cell(wp_odom) - lo
         key = (id(grid), tuple(int(v) for v in wanted), start)  # grids live as long as the frame
         if key not in frame.goals:
@@ -795,6 +885,21 @@ class FalterExpert:
         return omap.to_xy(np.asarray(cells) + lo)
 
     @staticmethod
+    def _nearest_free(grid: np.ndarray, cell: tuple[int, ...], radius: float) -> tuple[int, int] | None:
+        """The free cell of ``grid`` nearest to ``cell`` within ``radius`` [cells], or None."""
+        r = int(math.ceil(radius))
+        r0, c0 = max(0, cell[0] - r), max(0, cell[1] - r)
+        patch = grid[r0 : cell[0] + r + 1, c0 : cell[1] + r + 1]
+        free = np.argwhere(~patch)
+        if len(free) == 0:
+            return None
+        d2 = ((free + (r0, c0) - np.asarray(cell)) ** 2).sum(axis=1)
+        j = int(np.argmin(d2))
+        if d2[j] > radius**2:
+            return None
+        return int(free[j, 0] + r0), int(free[j, 1] + c0)
+
+    @staticmethod
     def _window_goal(grid: np.ndarray, goal: np.ndarray, start: tuple[int, int]) -> tuple[int, int] | None:
         """The goal cell clipped into the window, or the free cell nearest to it."""
         n = grid.shape[0]
@@ -826,6 +931,18 @@ class FalterExpert:
         n = float(np.linalg.norm(d))
         if n < 1e-9 or len(points) == 0:
             return length
+        along = points @ (d / n)
+        hits = along[self.tube_hits(points, d, length, margin)]
+        return float(hits.min()) if len(hits) else length
+
+    def tube_hits(
+        self, points: np.ndarray, direction: np.ndarray, length: float, margin: float | None = None
+    ) -> np.ndarray:
+        """``(N,)`` bool: the ``points`` [m] inside the swept tube of :meth:`tube_clearance` up to ``length``."""
+        d = np.asarray(direction, float)
+        n = float(np.linalg.norm(d))
+        if n < 1e-9 or len(points) == 0:
+            return np.zeros(len(points), bool)
         u = d / n
         along = points @ u
         lateral = points - along[:, None] * u
@@ -837,8 +954,7 @@ class FalterExpert:
         rw = self.camera.copter_width / 2.0 + m
         rh = self.camera.copter_height / 2.0 + m
         inside = ((lateral @ horiz) / rw) ** 2 + ((lateral @ vert) / rh) ** 2 < 1.0
-        hits = along[inside & (along > 0.0) & (along < length)]
-        return float(hits.min()) if len(hits) else length
+        return inside & (along > 0.0) & (along < length)
 
     def _speed_factor(self, clearance: float) -> float:
         c = self.cfg
@@ -875,6 +991,45 @@ class FalterExpert:
         )
         yaw = c.yaw_gain * ((1.0 - c.route_weight) * bearing + c.route_weight * _wrap(wp_bearing))
         return np.clip(np.array([fwd, left, up / cam.max_speed, yaw / cam.max_yaw_rate], dtype=np.float32), -1, 1)
+
+    def _map_brake(self, depth: np.ndarray, bearing: float, height: float, memory: ExpertMemory) -> np.ndarray:
+        """:meth:`_brake_and_turn` for the mapping planner: counts the frames it has been stuck and holds
+        the height it started braking at (hovering in place must not creep into an obstacle above)."""
+        memory.stuck += 1
+        if memory.brake_height is None:
+            memory.brake_height = height
+        action = self._brake_and_turn(depth, bearing, height, memory)
+        c = self.cfg
+        target = min(max(memory.brake_height, c.min_height), c.max_height)
+        action[2] = np.clip(c.vertical_gain * (target - height) / self.camera.max_speed, -1.0, 1.0)
+        return action
+
+    def _retreat(self, p: np.ndarray, height: float, memory: ExpertMemory) -> np.ndarray | None:
+        """Retreat along the own flown trail (known free space: the world is static), eating it up, without
+        turning; None once ``backtrack_left`` is used up (the plan then starts afresh from there)."""
+        c, cam = self.cfg, self.camera
+        trail, reach = memory.trail, 2.0 * c.map_resolution
+        while len(trail) > 1 and math.dist(trail[-1][:2], p) < reach:
+            memory.backtrack_left -= math.dist(trail[-1][:2], trail[-2][:2])
+            trail.pop()
+        if memory.backtrack_left <= 0.0 or len(trail) <= 1:
+            memory.backtrack_left, memory.path, memory.side, memory.turn = 0.0, None, 0, 0.0
+            memory.brake_height = None
+            return None
+        # Steer at the trail point a little further back (the trail is sampled every map cell).
+        k, acc = len(trail) - 1, 0.0
+        while k > 0 and acc + math.dist(trail[k][:2], trail[k - 1][:2]) <= _RETREAT_LOOKAHEAD:
+            acc += math.dist(trail[k][:2], trail[k - 1][:2])
+            k -= 1
+        if math.dist(trail[k][:2], p) < reach:  # the trail loops back past the copter: its next point
+            k = len(trail) - 1
+        tx, ty, th = trail[k]
+        d = np.array([tx - p[0], ty - p[1]])
+        dist = float(np.linalg.norm(d))
+        d_yaw = rotate_z(d, -memory.yaw) / max(dist, 1e-6)
+        speed = c.backtrack_speed * min(1.0, max(0.5, dist / _RETREAT_LOOKAHEAD))
+        up = c.vertical_gain * (th - height) / cam.max_speed
+        return np.clip(np.array([speed * d_yaw[0], speed * d_yaw[1], up, 0.0], dtype=np.float32), -1.0, 1.0)
 
     def _brake_and_turn(self, depth: np.ndarray, wp_bearing: float, height: float, memory: ExpertMemory) -> np.ndarray:
         """No free rectangle: stop, back off if something is very near, and turn toward the open side

@@ -24,6 +24,8 @@ class ObstacleMap:
     band_centres: tuple[float, ...]
     band_half: float
     seen: np.ndarray | None = None
+    known: np.ndarray | None = None
+    """``(n, n)`` bool: cells of walls known in advance (the floor map), occupied and seen in every band."""
 
     @classmethod
     def empty(cls, extent: float, resolution: float, band_centres: tuple[float, ...], band_half: float) -> ObstacleMap:
@@ -48,6 +50,14 @@ class ObstacleMap:
             self.seen[np.asarray(band)[ok], rc[ok, 0], rc[ok, 1]] = True
         else:
             self.seen[band, rc[ok, 0], rc[ok, 1]] = True
+
+    def add_known(self, xy: np.ndarray) -> None:
+        """Mark the cells of ``(N, 2)`` odometry points [m] as known obstacles (full height: every band)."""
+        if self.known is None:
+            self.known = np.zeros(self.counts.shape[1:], bool)
+        rc = self.to_cell(np.asarray(xy, float).reshape(-1, 2))
+        ok = (rc[:, 0] >= 0) & (rc[:, 1] >= 0) & (rc[:, 0] < self.size) & (rc[:, 1] < self.size)
+        self.known[rc[ok, 0], rc[ok, 1]] = True
 
     @property
     def size(self) -> int:
@@ -82,7 +92,8 @@ class ObstacleMap:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Occupied cells ``(2h+1, 2h+1)`` bool of one band around ``centre_xy`` and the window's corner cell.
 
-        With ``unseen_blocks`` never-observed cells count as occupied too (plan only through known space)."""
+        Known cells (:meth:`add_known`) are occupied in every band. With ``unseen_blocks`` never-observed
+        cells count as occupied too (plan only through known space)."""
         c = self.to_cell(centre_xy)
         lo = c - half_cells
         out = np.ones((2 * half_cells + 1, 2 * half_cells + 1), bool)  # off-map counts as occupied
@@ -90,6 +101,8 @@ class ObstacleMap:
         r1, c1 = min(lo[0] + out.shape[0], self.size), min(lo[1] + out.shape[1], self.size)
         if r1 > r0 and c1 > c0:
             occ = self.counts[band, r0:r1, c0:c1] >= min_hits
+            if self.known is not None:
+                occ |= self.known[r0:r1, c0:c1]
             if unseen_blocks and self.seen is not None:
                 occ = occ | ~self.seen[band, r0:r1, c0:c1]
             out[r0 - lo[0] : r1 - lo[0], c0 - lo[1] : c1 - lo[1]] = occ
