@@ -24,6 +24,7 @@ the pinned core show up as a wide spread; rerun then.
 Usage::
 
     PYTHONPATH=. python benchmarks/env_throughput.py [--core 1] [--repeats 5] [--steps 3000]
+        [--no-expert] [--no-vec]
 """
 
 from __future__ import annotations
@@ -269,19 +270,22 @@ def main() -> None:
     parser.add_argument("--vec-steps", type=int, default=1500, help="VecEnv steps per env per repeat")
     parser.add_argument("--seed", type=int, default=1_000_000, help="first episode seed (held-out split)")
     parser.add_argument("--no-vec", action="store_true", help="skip the SubprocVecEnv rows")
+    parser.add_argument("--no-expert", action="store_true", help="skip the expert row (neither imported nor run)")
     args = parser.parse_args()
     all_cores = sorted(os.sched_getaffinity(0))
     pin(args.core)
 
     env = make_env()
     tiny = make_env(depth_backend="tiny")
-    try:
-        from falter_gym.baselines import FalterExpert
+    expert, expert_note = None, "(skipped: --no-expert)"
+    if not args.no_expert and args.expert_steps > 0:
+        try:
+            from falter_gym.baselines import FalterExpert
 
-        expert = FalterExpert.from_env(env)
-        expert_note = ""
-    except Exception as exc:  # the expert is optional here
-        expert, expert_note = None, f"(FalterExpert not importable: {type(exc).__name__}: {exc})"
+            expert = FalterExpert.from_env(env)
+            expert_note = ""
+        except Exception as exc:  # the expert is optional here
+            expert, expert_note = None, f"(FalterExpert not importable: {type(exc).__name__}: {exc})"
 
     # Warm-up: numba caches, first worlds, pybullet allocations.
     run_steps(env, 300, args.seed)
