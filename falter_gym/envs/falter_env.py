@@ -248,18 +248,19 @@ class FalterEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if self.world is None or self.route is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (4,):
+        a = np.asarray(action, dtype=np.float64)
+        if a.size != 4:
             raise ValueError(f"action must have shape (4,), got {np.shape(action)}")
-        values = a.tolist()
+        values = a.ravel().tolist()
         if not all(map(math.isfinite, values)):
             raise ValueError(f"action must be finite, got {values}")
-        if any(abs(x) > 1.0 + 1e-6 for x in values):
+        if min(values) < -1.0 - 1e-6 or max(values) > 1.0 + 1e-6:
             gym.logger.warn(f"action {values} outside [-1, 1]; clipped")
             values = [min(1.0, max(-1.0, x)) for x in values]
         yaw = self._kin.yaw
         cy, sy = math.cos(yaw), math.sin(yaw)
-        vf, vl, vu = (self.cfg.max_speed * x for x in values[:3])
+        speed = self.cfg.max_speed
+        vf, vl, vu = speed * values[0], speed * values[1], speed * values[2]
         v_cmd = (cy * vf - sy * vl, sy * vf + cy * vl, vu)
         yaw_rate = self.cfg.max_yaw_rate * values[3]
         collided = False
@@ -274,10 +275,11 @@ class FalterEnv(gym.Env):
                 break
         self._kin = kin = self.copter.kinematics()
         pos = kin.position
-        xyz = pos.tolist()
+        xyz = x, y, z = pos.tolist()
         if not self.world.contains(xyz):
             collided = True
-        dx, dy, dz = (pos - self._trajectory[-1]).tolist()
+        px, py, pz = self._trajectory[-1].tolist()
+        dx, dy, dz = x - px, y - py, z - pz  # Python floats: the same subtraction as on the arrays
         self._path_length += math.sqrt(dx * dx + dy * dy + dz * dz)
         self._trajectory.append(pos)
         self._steps += 1
@@ -286,7 +288,7 @@ class FalterEnv(gym.Env):
         r = self.cfg.reward
         reward = r.progress * (previous - self._remaining) + r.time
         gx, gy = self._goal_xy
-        success = (not collided) and float(np.hypot(xyz[0] - gx, xyz[1] - gy)) <= self.cfg.goal_radius
+        success = (not collided) and math.hypot(x - gx, y - gy) <= self.cfg.goal_radius
         if collided:
             reward += r.collision
         elif success:
@@ -391,23 +393,36 @@ class FalterEnv(gym.Env):
     def _state(self) -> np.ndarray:
         assert self.world is not None and self.route is not None
         kin = self._kin
-        px, py, pz = kin.position.tolist()  # Python floats: the same arithmetic as on numpy scalars, faster
+        # Python floats: the same arithmetic as on numpy scalars, without an array per term.
+        px, py, pz = kin.position.tolist()
+        vx, vy, vz = kin.velocity.tolist()
         yaw = kin.yaw
         cy, sy = math.cos(yaw), math.sin(yaw)
-
-        def to_yaw_frame(vx: float, vy: float, vz: float) -> list[float]:
-            return [cy * vx + sy * vy, -sy * vx + cy * vy, vz]
-
-        wx, wy = self.route.point_at(self._route_s + self.cfg.route_lookahead).tolist()  # Route.waypoint(pos)
+        wx, wy = self.route.point_at_xy(self._route_s + self.cfg.route_lookahead)  # Route.waypoint(pos)
         gx, gy, gz = self._goal
+        wx, wy, gx, gy, up = wx - px, wy - py, gx - px, gy - py, gz - pz
         state = np.array(
-            to_yaw_frame(wx - px, wy - py, gz - pz)
-            + to_yaw_frame(gx - px, gy - py, gz - pz)
-            + to_yaw_frame(*kin.velocity.tolist())
-            + [float(kin.angular_velocity_body[2]), pz, sy, cy, kin.roll, kin.pitch],
+            (
+                cy * wx + sy * wy,  # waypoint and goal share the goal's height
+                -sy * wx + cy * wy,
+                up,
+                cy * gx + sy * gy,
+                -sy * gx + cy * gy,
+                up,
+                cy * vx + sy * vy,
+                -sy * vx + cy * vy,
+                vz,
+                float(kin.angular_velocity_body[2]),
+                pz,
+                sy,
+                cy,
+                kin.roll,
+                kin.pitch,
+            ),
             dtype=np.float32,
         )
-        return np.clip(state, _STATE_LOW, _STATE_LIMITS, out=state)
+        # == np.clip(state, _STATE_LOW, _STATE_LIMITS) (NaN stays NaN), as two ufuncs without its wrapper.
+        return np.minimum(np.maximum(state, _STATE_LOW, out=state), _STATE_LIMITS, out=state)
 
     def _info(self) -> dict[str, Any]:
         assert self.world is not None and self.route is not None

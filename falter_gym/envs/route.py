@@ -53,11 +53,15 @@ class Route:
 
     def point_at(self, s: float) -> np.ndarray:
         """The route point at arc length ``s`` [m] (clamped to the ends)."""
+        return np.array(self.point_at_xy(s))
+
+    def point_at_xy(self, s: float) -> tuple[float, float]:
+        """:meth:`point_at` as two Python floats (for the env's per-step state, no array)."""
         s = min(max(s, 0.0), self.length)
         i = min(max(bisect.bisect_right(self._cum, s) - 1, 0), len(self._segments) - 1)
         px, py, sx, sy, _, cum, length = self._segments[i]
         t = 0.0 if length < 1e-12 else (s - cum) / length
-        return np.array([px + t * sx, py + t * sy])
+        return px + t * sx, py + t * sy
 
     def remaining(self, xy: np.ndarray) -> float:
         """Route length ahead of the projection of ``xy`` plus the distance to the route [m]."""
