@@ -11,6 +11,8 @@ Prints, each as the median and spread (inter-quartile range, min-max) over ``--r
   ``stepSimulation``, as ``FalterEnv.step`` runs them) plus one ray-cast depth frame alone, measured in
   the same process; also bare ``stepSimulation`` x 16 + one frame, for reference;
 * the ratio env / limit;
+* the reply a ``SubprocVecEnv`` worker pickles every step (obs, reward, done, info): its size and its
+  pickle + unpickle time on the pinned core (no second process: the per-step IPC payload cost);
 * 2-process ``SubprocVecEnv`` (``"falter_gym:falter_gym/Rooms-v0"``) total steps/s and its scaling over
   one process (the plain loop) and over a 1-worker ``SubprocVecEnv``; for reference, two independent
   single-env processes pinned to two cores at the same time (no IPC at all): what the machine allows;
@@ -35,6 +37,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
+import pickle  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
@@ -172,6 +175,35 @@ def bench_physics(env: gym.Env, n_agent_steps: int, seed: int) -> tuple[list[flo
     return full, bare
 
 
+def bench_payload(env: gym.Env, n: int, seed: int) -> tuple[list[int], list[float], list[float]]:
+    """What a ``SubprocVecEnv`` worker sends back per step, on random-action episodes: the message
+    ``(obs, reward, done, info, reset_info)`` as stable_baselines3's worker builds it (auto-reset
+    included), pickled with ``ForkingPickler`` as ``multiprocessing.Connection.send`` does. Per step:
+    its size [bytes], its pickle + unpickle time [us], and the info's share of that time [us]."""
+    from multiprocessing.reduction import ForkingPickler
+
+    sizes, whole, info_part = [], [], []
+    env.reset(seed=seed)
+    for i, a in enumerate(random_actions(n, seed)):
+        obs, reward, terminated, truncated, info = env.step(a)
+        done = terminated or truncated
+        info["TimeLimit.truncated"] = truncated and not terminated
+        reset_info: dict = {}
+        if done:
+            info["terminal_observation"] = obs
+            obs, reset_info = env.reset(seed=seed + 1 + i)
+        t0 = time.perf_counter()
+        data = ForkingPickler.dumps((obs, reward, done, info, reset_info))
+        pickle.loads(data)
+        t1 = time.perf_counter()
+        pickle.loads(ForkingPickler.dumps(info))
+        t2 = time.perf_counter()
+        sizes.append(len(data))
+        whole.append((t1 - t0) * 1e6)
+        info_part.append((t2 - t1) * 1e6)
+    return sizes, whole, info_part
+
+
 def _make_rooms() -> gym.Env:
     return gym.make("falter_gym:falter_gym/Rooms-v0")
 
@@ -295,6 +327,7 @@ def main() -> None:
     tiny.unwrapped.sensor.capture(*poses[0])
 
     steps, steps_expert, resets_ms, ray_ms, tiny_ms, phys_ms, bare_ms = [], [], [], [], [], [], []
+    payload_bytes, payload_us, info_us = [], [], []
     episode_lengths = []
     for rep in range(args.repeats):
         s = args.seed + 100_000 * rep
@@ -310,6 +343,10 @@ def main() -> None:
         full, bare = bench_physics(env, 300, s + 90_000)
         phys_ms.append(statistics.median(full))
         bare_ms.append(statistics.median(bare))
+        sizes, whole, info_part = bench_payload(env, 300, s + 110_000)
+        payload_bytes.append(statistics.median(sizes))
+        payload_us.append(statistics.median(whole))
+        info_us.append(statistics.median(info_part))
 
     limit = [1e3 / (p + r) for p, r in zip(phys_ms, ray_ms)]
     limit_bare = [1e3 / (p + r) for p, r in zip(bare_ms, ray_ms)]
@@ -333,6 +370,9 @@ def main() -> None:
         Row("raw limit: physics + one raycast frame", "steps/s", limit, 0),
         Row("raw limit, bare: stepSimulation only + one frame", "steps/s", limit_bare, 0),
         Row("ratio env / raw limit", "", ratio, 2),
+        Row("SubprocVecEnv step reply (obs+info...), pickled", "bytes", payload_bytes, 0),
+        Row("  its pickle + unpickle per step (one core)", "us", payload_us, 1),
+        Row("  of which the info dict", "us", info_us, 1),
     ]
     env.close()
     tiny.close()

@@ -8,7 +8,7 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, SupportsIndex
 
 import cv2
 import gymnasium as gym
@@ -45,6 +45,24 @@ STATE_FIELDS: tuple[str, ...] = (
 )
 _STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15, 3.15], dtype=np.float32)
 _STATE_LOW = -_STATE_LIMITS
+
+
+class InfoVector(np.ndarray):
+    """The type of ``info["position"]`` and ``info["velocity"]``: a float64 ``(3,)`` ndarray in every
+    respect, except that it pickles as its three floats and unpickles as a plain ``np.ndarray`` (equal
+    values, dtype and shape). ``SubprocVecEnv`` pickles every step's info in the worker and unpickles it
+    in the main process; numpy's own pickle of a small array (reconstructor, dtype, state) costs about
+    three times as much as the rest of the info together."""
+
+    def __reduce_ex__(self, protocol: SupportsIndex) -> tuple[Any, ...]:
+        if self.ndim == 1 and self.dtype == np.float64:
+            return np.array, (self.tolist(),)
+        return np.asarray(self).__reduce_ex__(protocol)  # e.g. a float32 copy: numpy's pickle, plain array
+
+
+def _info_vector(values: np.ndarray) -> InfoVector:
+    """A fresh :class:`InfoVector` copy of ``values``."""
+    return np.array(values, dtype=np.float64).view(InfoVector)
 
 
 @dataclass(frozen=True)
@@ -131,7 +149,9 @@ class FalterEnv(gym.Env):
 
     `is_success`, `collision`, `path_length` (flown so far, m), `shortest_path_length` (2D A* on the true
     occupancy inflated by the guard radius, m), `position` (m), `yaw` (rad), `velocity` (m/s),
-    `route_remaining` (m), `progress` (m along the route), `world_seed`.
+    `route_remaining` (m), `progress` (m along the route), `world_seed`. `position` and `velocity` are
+    float64 `(3,)` arrays (`InfoVector`, an ndarray subclass that pickles cheaply: it crosses
+    `SubprocVecEnv`'s pipe every step).
 
     ## Ground truth for perception
 
@@ -432,9 +452,9 @@ class FalterEnv(gym.Env):
             "collision": bool(self._collided),
             "path_length": float(self._path_length),
             "shortest_path_length": float(self.world.shortest_path_length),
-            "position": pos.copy(),
+            "position": _info_vector(pos),
             "yaw": float(self._kin.yaw),
-            "velocity": self._kin.velocity.copy(),
+            "velocity": _info_vector(self._kin.velocity),
             "route_remaining": float(self._remaining),
             "progress": float(self.route.length - self._remaining),
             "world_seed": int(self._world_seed),
