@@ -8,7 +8,7 @@ import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, SupportsIndex
 
 import cv2
 import gymnasium as gym
@@ -45,6 +45,24 @@ STATE_FIELDS: tuple[str, ...] = (
 )
 _STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15, 3.15], dtype=np.float32)
 _STATE_LOW = -_STATE_LIMITS
+
+
+class InfoVector(np.ndarray):
+    """The type of ``info["position"]`` and ``info["velocity"]``: a float64 ``(3,)`` ndarray in every
+    respect, except that it pickles as its three floats and unpickles as a plain ``np.ndarray`` (equal
+    values, dtype and shape). ``SubprocVecEnv`` pickles every step's info in the worker and unpickles it
+    in the main process; numpy's own pickle of a small array (reconstructor, dtype, state) costs about
+    three times as much as the rest of the info together."""
+
+    def __reduce_ex__(self, protocol: SupportsIndex) -> tuple[Any, ...]:
+        if self.ndim == 1 and self.dtype == np.float64:
+            return np.array, (self.tolist(),)
+        return np.asarray(self).__reduce_ex__(protocol)  # e.g. a float32 copy: numpy's pickle, plain array
+
+
+def _info_vector(values: np.ndarray) -> InfoVector:
+    """A fresh :class:`InfoVector` copy of ``values``."""
+    return np.array(values, dtype=np.float64).view(InfoVector)
 
 
 @dataclass(frozen=True)
@@ -131,7 +149,9 @@ class FalterEnv(gym.Env):
 
     `is_success`, `collision`, `path_length` (flown so far, m), `shortest_path_length` (2D A* on the true
     occupancy inflated by the guard radius, m), `position` (m), `yaw` (rad), `velocity` (m/s),
-    `route_remaining` (m), `progress` (m along the route), `world_seed`.
+    `route_remaining` (m), `progress` (m along the route), `world_seed`. `position` and `velocity` are
+    float64 `(3,)` arrays (`InfoVector`, an ndarray subclass that pickles cheaply: it crosses
+    `SubprocVecEnv`'s pipe every step).
 
     ## Ground truth for perception
 
@@ -248,18 +268,19 @@ class FalterEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         if self.world is None or self.route is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (4,):
+        a = np.asarray(action, dtype=np.float64)
+        if a.size != 4:
             raise ValueError(f"action must have shape (4,), got {np.shape(action)}")
-        values = a.tolist()
+        values = a.ravel().tolist()
         if not all(map(math.isfinite, values)):
             raise ValueError(f"action must be finite, got {values}")
-        if any(abs(x) > 1.0 + 1e-6 for x in values):
+        if min(values) < -1.0 - 1e-6 or max(values) > 1.0 + 1e-6:
             gym.logger.warn(f"action {values} outside [-1, 1]; clipped")
             values = [min(1.0, max(-1.0, x)) for x in values]
         yaw = self._kin.yaw
         cy, sy = math.cos(yaw), math.sin(yaw)
-        vf, vl, vu = (self.cfg.max_speed * x for x in values[:3])
+        speed = self.cfg.max_speed
+        vf, vl, vu = speed * values[0], speed * values[1], speed * values[2]
         v_cmd = (cy * vf - sy * vl, sy * vf + cy * vl, vu)
         yaw_rate = self.cfg.max_yaw_rate * values[3]
         collided = False
@@ -274,10 +295,11 @@ class FalterEnv(gym.Env):
                 break
         self._kin = kin = self.copter.kinematics()
         pos = kin.position
-        xyz = pos.tolist()
+        xyz = x, y, z = pos.tolist()
         if not self.world.contains(xyz):
             collided = True
-        dx, dy, dz = (pos - self._trajectory[-1]).tolist()
+        px, py, pz = self._trajectory[-1].tolist()
+        dx, dy, dz = x - px, y - py, z - pz  # Python floats: the same subtraction as on the arrays
         self._path_length += math.sqrt(dx * dx + dy * dy + dz * dz)
         self._trajectory.append(pos)
         self._steps += 1
@@ -286,7 +308,7 @@ class FalterEnv(gym.Env):
         r = self.cfg.reward
         reward = r.progress * (previous - self._remaining) + r.time
         gx, gy = self._goal_xy
-        success = (not collided) and float(np.hypot(xyz[0] - gx, xyz[1] - gy)) <= self.cfg.goal_radius
+        success = (not collided) and math.hypot(x - gx, y - gy) <= self.cfg.goal_radius
         if collided:
             reward += r.collision
         elif success:
@@ -391,23 +413,36 @@ class FalterEnv(gym.Env):
     def _state(self) -> np.ndarray:
         assert self.world is not None and self.route is not None
         kin = self._kin
-        px, py, pz = kin.position.tolist()  # Python floats: the same arithmetic as on numpy scalars, faster
+        # Python floats: the same arithmetic as on numpy scalars, without an array per term.
+        px, py, pz = kin.position.tolist()
+        vx, vy, vz = kin.velocity.tolist()
         yaw = kin.yaw
         cy, sy = math.cos(yaw), math.sin(yaw)
-
-        def to_yaw_frame(vx: float, vy: float, vz: float) -> list[float]:
-            return [cy * vx + sy * vy, -sy * vx + cy * vy, vz]
-
-        wx, wy = self.route.point_at(self._route_s + self.cfg.route_lookahead).tolist()  # Route.waypoint(pos)
+        wx, wy = self.route.point_at_xy(self._route_s + self.cfg.route_lookahead)  # Route.waypoint(pos)
         gx, gy, gz = self._goal
+        wx, wy, gx, gy, up = wx - px, wy - py, gx - px, gy - py, gz - pz
         state = np.array(
-            to_yaw_frame(wx - px, wy - py, gz - pz)
-            + to_yaw_frame(gx - px, gy - py, gz - pz)
-            + to_yaw_frame(*kin.velocity.tolist())
-            + [float(kin.angular_velocity_body[2]), pz, sy, cy, kin.roll, kin.pitch],
+            (
+                cy * wx + sy * wy,  # waypoint and goal share the goal's height
+                -sy * wx + cy * wy,
+                up,
+                cy * gx + sy * gy,
+                -sy * gx + cy * gy,
+                up,
+                cy * vx + sy * vy,
+                -sy * vx + cy * vy,
+                vz,
+                float(kin.angular_velocity_body[2]),
+                pz,
+                sy,
+                cy,
+                kin.roll,
+                kin.pitch,
+            ),
             dtype=np.float32,
         )
-        return np.clip(state, _STATE_LOW, _STATE_LIMITS, out=state)
+        # == np.clip(state, _STATE_LOW, _STATE_LIMITS) (NaN stays NaN), as two ufuncs without its wrapper.
+        return np.minimum(np.maximum(state, _STATE_LOW, out=state), _STATE_LIMITS, out=state)
 
     def _info(self) -> dict[str, Any]:
         assert self.world is not None and self.route is not None
@@ -417,9 +452,9 @@ class FalterEnv(gym.Env):
             "collision": bool(self._collided),
             "path_length": float(self._path_length),
             "shortest_path_length": float(self.world.shortest_path_length),
-            "position": pos.copy(),
+            "position": _info_vector(pos),
             "yaw": float(self._kin.yaw),
-            "velocity": self._kin.velocity.copy(),
+            "velocity": _info_vector(self._kin.velocity),
             "route_remaining": float(self._remaining),
             "progress": float(self.route.length - self._remaining),
             "world_seed": int(self._world_seed),
