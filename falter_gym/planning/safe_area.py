@@ -221,13 +221,10 @@ def find_safe_area(
     # by its closed-form spiral position (the same result as walking on, in O(W H) whatever the image).
     kx = np.arange(-((sx - xmin) // step), (xmax - sx) // step + 1)
     ky = np.arange(-((sy - ymin) // step), (ymax - sy) // step + 1)
-    x0, y0 = sx + kx * step - w // 2, sy + ky * step - h // 2
-    count = (
-        integral[np.ix_(y0 + h, x0 + w)]
-        - integral[np.ix_(y0, x0 + w)]
-        - integral[np.ix_(y0 + h, x0)]
-        + integral[np.ix_(y0, x0)]
-    )
+    x0, y0 = sx + int(kx[0]) * step - w // 2, sy + int(ky[0]) * step - h // 2  # first corner
+    cols, rows = slice(x0, x0 + len(kx) * step, step), slice(y0, y0 + len(ky) * step, step)
+    cols_w, rows_h = slice(x0 + w, x0 + w + len(kx) * step, step), slice(y0 + h, y0 + h + len(ky) * step, step)
+    count = integral[rows_h, cols_w] - integral[rows, cols_w] - integral[rows_h, cols] + integral[rows, cols]
     jy, jx = np.nonzero(count == 0)
     if not jy.size:
         return None
