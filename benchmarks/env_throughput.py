@@ -14,7 +14,8 @@ Prints, each as the median and spread (inter-quartile range, min-max) over ``--r
 * the reply a ``SubprocVecEnv`` worker pickles every step (obs, reward, done, info): its size and its
   pickle + unpickle time on the pinned core (no second process: the per-step IPC payload cost);
 * 2-process ``SubprocVecEnv`` (``"falter_gym:falter_gym/Rooms-v0"``) total steps/s and its scaling over
-  one process (the plain loop) and over a 1-worker ``SubprocVecEnv``; for reference, two independent
+  one process (the plain loop) and over a 1-worker ``SubprocVecEnv``; the same for 2 envs in
+  ``falter_gym.agents.vec_env.InlineSubprocVecEnv`` (env 0 in the main process, 1 worker); for reference, two independent
   single-env processes pinned to two cores at the same time (no IPC at all): what the machine allows;
   and a ``SubprocVecEnv`` of a no-work env with the same spaces and info: the IPC round trip alone.
 
@@ -208,12 +209,15 @@ def _make_rooms() -> gym.Env:
     return gym.make("falter_gym:falter_gym/Rooms-v0")
 
 
-def bench_subproc(n_envs: int, n_steps: int, seed: int) -> float:
+def bench_subproc(n_envs: int, n_steps: int, seed: int, inline: bool = False) -> float:
     """Total agent steps/s of a ``SubprocVecEnv`` with ``n_envs`` workers (scheduled by the OS over the
-    process's cores), random actions, auto-resets included."""
+    process's cores), random actions, auto-resets included. With ``inline``, falter_gym's
+    ``InlineSubprocVecEnv``: env 0 in this process, stepped while the ``n_envs - 1`` workers step."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    venv = SubprocVecEnv([_make_rooms] * n_envs)
+    from falter_gym.agents.vec_env import InlineSubprocVecEnv
+
+    venv = (InlineSubprocVecEnv if inline else SubprocVecEnv)([_make_rooms] * n_envs)
     try:
         venv.seed(seed)
         venv.reset()
@@ -379,12 +383,13 @@ def main() -> None:
 
     vec_rows: list[Row] = []
     if not args.no_vec and len(all_cores) >= 2:
-        one, two, base_rate, indep, ipc_one, ipc_two = [], [], [], [], [], []
+        one, two, two_inline, base_rate, indep, ipc_one, ipc_two = [], [], [], [], [], [], []
         for rep in range(args.repeats):
             s = args.seed + 100_000 * rep + 30_000
             os.sched_setaffinity(0, set(all_cores))
             one.append(bench_subproc(1, args.vec_steps, s))
             two.append(bench_subproc(2, args.vec_steps, s))
+            two_inline.append(bench_subproc(2, args.vec_steps, s, inline=True))
             ipc_one.append(bench_subproc_constant(1, args.vec_steps))
             ipc_two.append(bench_subproc_constant(2, args.vec_steps))
             indep.append(bench_independent(all_cores[:2], args.vec_steps, s))
@@ -399,6 +404,8 @@ def main() -> None:
             Row("SubprocVecEnv, 2 workers: total steps/s", "steps/s", two, 0),
             Row("2-process SubprocVecEnv scaling over one process", "x", [a / b for a, b in zip(two, base_rate)], 2),
             Row("2-process scaling over 1-worker SubprocVecEnv", "x", [a / b for a, b in zip(two, one)], 2),
+            Row("InlineSubprocVecEnv, 2 envs (1 inline + 1 worker)", "steps/s", two_inline, 0),
+            Row("  its scaling over one process", "x", [a / b for a, b in zip(two_inline, base_rate)], 2),
             Row("SubprocVecEnv of a no-work env, 1 worker (IPC only)", "steps/s", ipc_one, 0),
             Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
             Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
@@ -427,6 +434,7 @@ def main() -> None:
     ]
     if vec_rows:
         targets.append(("2-process SubprocVecEnv >= 1.7x", statistics.median(vec_rows[3].values) >= 1.7))
+        targets.append(("2-process InlineSubprocVecEnv >= 1.7x", statistics.median(vec_rows[6].values) >= 1.7))
     print("-" * 100)
     print("targets: " + "; ".join(f"{name}: {'met' if ok else 'NOT met'}" for name, ok in targets))
 

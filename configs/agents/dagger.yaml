@@ -9,9 +9,9 @@ seed: 0
 policy:
   features_dim: 128
   net_arch: [64, 64]
-expert_episodes: 40
-rounds: 6
-episodes_per_round: 20
+expert_episodes: 60
+rounds: 8
+episodes_per_round: 30
 beta0: 0.5
 beta_decay: 0.5
 epochs: 12

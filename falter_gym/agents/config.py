@@ -13,7 +13,7 @@ from falter_gym import ENV_IDS
 from falter_gym.config import ConfigError, build, load_yaml, merge, nested, param, resolve_preset
 
 ALGOS = ("ppo", "sac", "td3")
-VEC_ENVS = ("subproc", "dummy")
+VEC_ENVS = ("subproc", "inline", "dummy")
 IMITATION_METHODS = ("bc", "dagger")
 SPLITS = ("train", "test")
 #: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
@@ -91,7 +91,12 @@ class TrainConfig:
     algo: str = param("ppo", "SB3 algorithm", choices=ALGOS)
     env: EnvSpec = nested(EnvSpec, "training and evaluation environment")
     n_envs: int = param(2, "parallel training envs", low=1, high=64)
-    vec_env: str = param("subproc", "VecEnv class for training", choices=VEC_ENVS)
+    vec_env: str = param(
+        "subproc",
+        "VecEnv class for training (subproc: SB3's SubprocVecEnv; inline: env 0 in this process, stepped "
+        "while the others step; dummy: all in this process)",
+        choices=VEC_ENVS,
+    )
     total_timesteps: int = param(200_000, "env steps to train for (all envs together)", low=1)
     seed: int = param(0, "seed of the networks and of the training worlds", low=0, high=9)
     normalize_state: bool = param(True, "VecNormalize on the state key (never the depth image)")

@@ -8,7 +8,8 @@ import gymnasium as gym
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
-from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, EnvSpec
+from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec
+from falter_gym.agents.vec_env import InlineSubprocVecEnv
 
 
 class SplitSeeds(gym.Wrapper):
@@ -72,8 +73,10 @@ def make_vec_env(
     """``n_envs`` Monitor-wrapped envs; env ``i`` resets through seeds ``first + i, first + i + n_envs, ...``
     of ``split``."""
     fns = [_factory(spec, split, first + i, n_envs, cycle) for i in range(n_envs)]
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"vec_env {vec_env!r}: allowed values: {', '.join(VEC_ENVS)}")
     if vec_env == "subproc" and n_envs > 1:
         return SubprocVecEnv(fns, start_method="forkserver")
-    if vec_env not in ("subproc", "dummy"):
-        raise ValueError(f"vec_env {vec_env!r}: allowed values: subproc, dummy")
+    if vec_env == "inline" and n_envs > 1:
+        return InlineSubprocVecEnv(fns, start_method="forkserver")
     return DummyVecEnv(fns)

@@ -252,6 +252,9 @@ class _FrameCache:
         return grid
 
 
+_TUBE_CHECK_DEG = 25.0
+"""Path bearings [deg] the current frame's tube check covers (inside the 28.5 deg half field of view, with
+room for the copter's half width at the stop distance)."""
 _RETREAT_LOOKAHEAD = 0.4
 """How far along the trail a retreating copter steers ahead of its nearest trail point [m]."""
 
@@ -695,7 +698,7 @@ class FalterExpert:
             return PlanResult(np.clip(action, -1.0, 1.0), binary, mode="climb", extra={"band": memory.band})
         direction = np.array([d_xy[0], d_xy[1], 0.0])
         clear = c.slow_clearance
-        if abs(bearing) < math.radians(25):  # the current frame checks the path at the target height
+        if abs(bearing) < math.radians(_TUBE_CHECK_DEG):  # the current frame checks the path at the target height
             clear = self.tube_clearance(pts - np.array([0.0, 0.0, dz]), direction, c.slow_clearance, memory.margin)
         if clear < c.stop_clearance:  # (keeps the side of a turn already under way: no dithering)
             return PlanResult(self._map_brake(depth, bearing, height, memory), binary, mode="brake")

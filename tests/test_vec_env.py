@@ -1,0 +1,63 @@
+"""InlineSubprocVecEnv: the same results as SB3's SubprocVecEnv, env 0 stepped in the calling process."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+
+import falter_gym  # noqa: F401
+from falter_gym.agents.vec_env import InlineSubprocVecEnv
+
+ENV_ID = "falter_gym:falter_gym/Rooms-v0"
+
+
+def _make() -> gym.Env:
+    return gym.make(ENV_ID, max_episode_steps=30)  # short episodes: auto-resets happen in the run
+
+
+def _run(venv, steps: int = 70) -> list:
+    venv.seed(1_000_000)
+    out = [venv.reset()]
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        obs, reward, done, info = venv.step(rng.uniform(-1, 1, (venv.num_envs, 4)).astype(np.float32))
+        out.append((obs, reward, done, [i["position"].tolist() for i in info]))
+    venv.close()
+    return out
+
+
+def test_inline_steps_exactly_like_subproc() -> None:
+    ref = _run(SubprocVecEnv([_make] * 3, start_method="forkserver"))
+    got = _run(InlineSubprocVecEnv([_make] * 3, start_method="forkserver"))
+    for key in ("depth", "state"):
+        np.testing.assert_array_equal(got[0][key], ref[0][key])
+    dones = 0
+    for (o1, r1, d1, p1), (o2, r2, d2, p2) in zip(got[1:], ref[1:]):
+        for key in ("depth", "state"):
+            np.testing.assert_array_equal(o1[key], o2[key])
+        np.testing.assert_allclose(r1, r2, rtol=1e-6)  # env 0's reward went through DummyVecEnv's float32
+        np.testing.assert_array_equal(r1[1:], r2[1:])
+        np.testing.assert_array_equal(d1, d2)
+        assert p1 == p2
+        dones += int(d1.sum())
+    assert dones >= 3  # every env auto-reset at least once
+
+
+def test_inline_attribute_access_maps_indices_and_wraps() -> None:
+    venv = InlineSubprocVecEnv([_make] * 3, start_method="forkserver")
+    try:
+        venv.seed(1_000_000)
+        venv.reset()
+        seeds = [w.goal.tolist() for w in venv.get_attr("world")]
+        assert len({tuple(g) for g in seeds}) == 3  # three different worlds, in env order
+        assert [w.goal.tolist() for w in venv.get_attr("world", [2, 0])] == [seeds[2], seeds[0]]
+        assert venv.env_is_wrapped(gym.wrappers.TimeLimit) == [True] * 3
+        norm = VecNormalize(venv, norm_obs_keys=["state"])
+        obs = norm.reset()
+        assert obs["state"].shape == (3, 15) and obs["depth"].dtype == np.uint8
+    finally:
+        venv.close()
+    with pytest.raises(ValueError, match="at least 2 envs"):
+        InlineSubprocVecEnv([_make])
