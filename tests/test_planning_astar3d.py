@@ -18,6 +18,7 @@ from falter_gym.planning import (
     plan_path_3d,
 )
 from falter_gym.planning.astar3d import _goal_index, _neighbours
+from falter_gym.planning.depth import FAR_EPS_M
 
 W, H, RECT = 64, 48, (15, 5)
 
@@ -59,6 +60,21 @@ def test_node_min_depth_ignores_saturated_pixels() -> None:
     assert nearest[4, 1] == pytest.approx(1.7)
     assert nearest[0, 0] == pytest.approx(0.9)
     assert np.isinf(np.delete(nearest.ravel(), [0, 4 * 3 + 1])).all()
+
+
+@pytest.mark.parametrize("stride", [None, (7, 3)])
+def test_node_min_depth_is_the_minimum_over_each_node_rectangle(stride: tuple[int, int] | None) -> None:
+    """Against the definition, by brute force over every node (the thesis grid and an overlapping one)."""
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.9, 3.5, (H, W))
+    grid = node_grid((W, H), RECT, stride)
+    nearest = node_min_depth(depth, grid)
+    w, h = RECT
+    for i, y in enumerate(grid.y0):
+        for j, x in enumerate(grid.x0):
+            window = depth[y : y + h, x : x + w]
+            expected = np.where(window >= 3.0 - FAR_EPS_M, np.inf, window).min()
+            assert nearest[i, j] == pytest.approx(float(np.float32(expected)))
 
 
 def test_free_scene_flies_straight_ahead() -> None:

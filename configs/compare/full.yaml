@@ -1,8 +1,8 @@
 # The measured result of the agents issue: expert, random, BC, DAgger, PPO from scratch and PPO
 # fine-tuned from DAgger on the same 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
 # dagger+ppo is the fine-tuning run's 400k-step checkpoint: on 30 validation worlds (test-split seeds
-# 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.43 success against 0.33 at
-# 950k and 0.13 at the final 1M steps (PPO degraded the policy after ~400k steps).
+# 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.33 success, as at 300k, against
+# 0.30 at 200k and 0.27 for the DAgger model it started from (ties go to the later checkpoint).
 name: full
 out_dir: docs/results
 env:

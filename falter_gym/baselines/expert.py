@@ -441,8 +441,14 @@ class FalterExpert:
             start = (self.plan_wh[0] / 2.0, self.plan_wh[1] / 2.0)
 
         area, binary, far = None, None, None
+        # Thresholding commutes with nearest-neighbour upsampling: threshold the camera's image, then
+        # upsample (the same binary image as thresholding the upsampled depth, at a hundredth of the cost).
+        cam_metres = coarse if k == 1 else depth_to_metres(raw, cam.min_depth, cam.max_depth)
         for far in c.far_levels:
-            binary = remove_small_blobs(binary_depth(depth, far_m=far, near_m=cam.min_depth), min_area)
+            binary = binary_depth(cam_metres, far_m=far, near_m=cam.min_depth)
+            if self.plan_wh != (cam.width, cam.height):
+                binary = cv2.resize(binary, self.plan_wh, interpolation=cv2.INTER_NEAREST)
+            binary = remove_small_blobs(binary, min_area)
             area = find_safe_area(binary, self.rect_wh(far), start)
             if area is not None:
                 break

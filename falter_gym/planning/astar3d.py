@@ -30,7 +30,6 @@ from collections.abc import Callable, Hashable, Iterable
 from dataclasses import dataclass
 from typing import TypeVar
 
-import cv2
 import numpy as np
 
 from falter_gym.planning.depth import FAR_EPS_M, FAR_M, NEAR_M
@@ -172,9 +171,12 @@ def node_min_depth(depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, ne
     d = np.where(np.isnan(d), np.float32(near_m), d)
     d = np.where(d >= far_m - FAR_EPS_M, np.float32(np.inf), d)
     w, h = grid.rect_wh
-    kernel = np.ones((h, w), dtype=np.uint8)
-    nearest = cv2.erode(d, kernel, anchor=(0, 0), borderType=cv2.BORDER_REPLICATE)
-    return nearest[np.ix_(grid.y0, grid.x0)].astype(float)
+    out = np.empty((len(grid.y0), len(grid.x0)))
+    for i, y in enumerate(grid.y0):  # per row of nodes: the column minima of its rows, then per node
+        cols = d[y : y + h].min(axis=0)
+        for j, x in enumerate(grid.x0):
+            out[i, j] = cols[x : x + w].min()
+    return out
 
 
 def free_nodes(min_depth: np.ndarray, depths: np.ndarray, margin_m: float = DEFAULT_MARGIN_M) -> np.ndarray:

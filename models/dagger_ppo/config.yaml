@@ -8,7 +8,7 @@ env:
   max_episode_steps: null
 n_envs: 2
 vec_env: subproc
-total_timesteps: 1000000
+total_timesteps: 400000
 seed: 0
 normalize_state: true
 policy:
@@ -43,6 +43,6 @@ checkpoint_freq: 50000
 init_from: runs/dagger/model.zip
 init_log_std: -1.6
 critic_warmup_steps: 20000
-progress_bar: false
+progress_bar: true
 device: cpu
 torch_threads: 1

@@ -25,10 +25,10 @@ ppo:
   vf_coef: 0.5
   max_grad_norm: 0.5
   log_std_init: -0.5
-expert_episodes: 40
+expert_episodes: 60
 dataset: null
-rounds: 6
-episodes_per_round: 20
+rounds: 8
+episodes_per_round: 30
 beta0: 0.5
 beta_decay: 0.5
 epochs: 12
