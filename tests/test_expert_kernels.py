@@ -35,3 +35,17 @@ def test_a_level_ray_marks_the_cells_it_crosses() -> None:
     # cells of 0.2 m, the grid's centre cell is 5: x in [0, 1.0] covers columns 5..10 -> 5..9 on the map
     assert seen[0, 5].nonzero()[0].tolist() == [5, 6, 7, 8, 9]
     assert seen.sum() == 5
+
+
+def test_compiled_point_counts_equal_obstacle_map_add_points() -> None:
+    from falter_gym.baselines.kernels import count_points
+    from falter_gym.planning.obstacle_map import ObstacleMap
+
+    rng = np.random.default_rng(4)
+    pts = np.column_stack([rng.uniform(-2.5, 2.5, (3000, 2)), rng.uniform(0.0, 3.0, 3000)])  # some off the map
+    pts[:50] = pts[50:100]  # repeated points: several hits per cell
+    fast, slow = (ObstacleMap.empty(4.0, 0.1, (1.5, 0.7, 2.3), 0.25) for _ in range(2))
+    count_points(fast, pts)
+    slow.add_points(pts)
+    assert slow.counts.max() >= 2 and slow.counts.sum() > 500
+    np.testing.assert_array_equal(fast.counts, slow.counts)

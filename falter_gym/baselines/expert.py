@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import mark_ray_stretches
+from falter_gym.baselines.kernels import count_points, mark_ray_stretches
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -288,6 +288,7 @@ class FalterExpert:
         self.map_stride = max(1, camera.width // 64)
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
         self._memory: list[ExpertMemory] = []
+        self._cones: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.known_maps: Callable[[int], KnownMap] | None = None
         """Env index -> that env's :class:`KnownMap` at its current episode; set by :meth:`from_env`."""
 
@@ -555,7 +556,7 @@ class FalterExpert:
         z = height + body[:, 2]
         keep = (z > 0.15) & (z < cam.ceiling - 0.15)
         assert memory.obstacles is not None
-        memory.obstacles.add_points(np.column_stack([xy[keep], z[keep]]))
+        count_points(memory.obstacles, np.column_stack([xy[keep], z[keep]]))
         return pts
 
     def _mark_seen(
@@ -788,14 +789,25 @@ class FalterExpert:
             return occ, lo, None
         unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
         if frame.cone is None:  # the same for every band: the window's centre and the yaw are
-            rr, cc = frame.index_grids(occ.shape)
-            ctr = omap.to_cell(p) - lo
-            dy, dx = (rr - ctr[0]) * c.map_resolution, (cc - ctr[1]) * c.map_resolution
-            rel = np.abs((np.arctan2(dy, dx) - yaw + np.pi) % (2 * np.pi) - np.pi)
+            bearing, ring = self._cone_geometry(occ.shape[0])
+            rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
+            frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & ring
+        return occ, lo, unseen & ~frame.cone
+
+    def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """For a ``size`` x ``size`` window centred on the copter's cell: each cell's bearing [rad] from it,
+        and whether it lies in the ring the camera sees ahead (beyond the copter's own disc, within
+        range). Fixed per window size (the copter's cell is always the centre), so computed once."""
+        cached = self._cones.get(size)
+        if cached is None:
+            c, cam = self.cfg, self.camera
+            rr, cc = np.mgrid[0:size, 0:size]
+            ctr = size // 2
+            dy, dx = (rr - ctr) * c.map_resolution, (cc - ctr) * c.map_resolution
             dist = np.hypot(dx, dy)
             own = cam.copter_width / 2.0 + c.map_margin  # the copter's own disc is not ahead of it
-            frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & (dist < cam.max_depth + 0.5) & (dist > own)
-        return occ, lo, unseen & ~frame.cone
+            cached = self._cones[size] = (np.arctan2(dy, dx), (dist < cam.max_depth + 0.5) & (dist > own))
+        return cached
 
     def _band_path(
         self,

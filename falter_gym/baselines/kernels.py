@@ -1,5 +1,7 @@
 """Compiled inner loops of the expert's mapping planner, each beside its numpy reference.
 
+``count_points`` is :meth:`ObstacleMap.add_points` (the reference) as one loop over points and bands.
+
 The expert marks, every frame, the floor cells that each sub-sampled camera ray looked through in each
 height band (tens of thousands of sample points). The numpy reference builds every sample point; the
 numba loop walks the same samples with the same floating-point operations in the same order, so both
@@ -11,6 +13,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from falter_gym.planning.obstacle_map import ObstacleMap
 
 try:
     from numba import njit as _njit
@@ -117,4 +121,33 @@ def mark_ray_stretches(
         math.cos(yaw),
         math.sin(yaw),
         float(resolution),
+    )
+
+
+@_jit
+def _nb_count(counts, rows, cols, z, centres, half):  # type: ignore[no-untyped-def]
+    n = counts.shape[1]
+    for i in range(rows.shape[0]):
+        r, c = rows[i], cols[i]
+        if r < 0 or c < 0 or r >= n or c >= n:
+            continue
+        for k in range(centres.shape[0]):
+            if abs(z[i] - centres[k]) <= half:
+                counts[k, r, c] += 1
+
+
+def count_points(omap: ObstacleMap, points: np.ndarray) -> None:
+    """Exactly :meth:`falter_gym.planning.obstacle_map.ObstacleMap.add_points` (the same counts), compiled."""
+    if not HAVE_NUMBA or len(points) == 0:  # pragma: no cover - numba is a dependency
+        omap.add_points(points)
+        return
+    pts = np.asarray(points, float)
+    rc = omap.to_cell(pts[:, :2])
+    _nb_count(
+        omap.counts,
+        np.ascontiguousarray(rc[:, 0]),
+        np.ascontiguousarray(rc[:, 1]),
+        np.ascontiguousarray(pts[:, 2]),
+        np.asarray(omap.band_centres, float),
+        float(omap.band_half),
     )
