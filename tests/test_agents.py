@@ -258,3 +258,28 @@ def test_compare_writes_consistent_report(tmp_path: Path) -> None:
     assert q["runs"] == 2 and q["collision"]["iqm"] == 1.0 and "IQM SPL" in table
     assert (out / "bars.png").stat().st_size > 0 and (out / "trajectories.png").is_file()
     assert not list(out.glob(".*tmp*"))
+
+
+def test_frame_stacked_imitation_trains_loads_and_keeps_its_stack_in_the_recurrent_state(tmp_path: Path) -> None:
+    """BC of a 3-frame policy: the model sees (3, 48, 64) depth and 45 state entries, SB3Policy.load finds
+    the stack factor from the spaces and keeps the stack in predict's state (cleared at episode starts),
+    the held-out action error falls, and PPO refuses frame_stack > 1 with a clear error."""
+    path = imitate(imitate_cfg(tmp_path, name="bc3", policy={**SMALL_NET, "frame_stack": 3}))
+    log = json.loads(path.with_name("imitation_log.json").read_text())
+    assert log[0]["val_error"] < 0.5 * log[0]["untrained_val_error"]
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    policy = SB3Policy.load(path, env)
+    assert policy.frame_stack == 3 and policy.model.observation_space["depth"].shape == (3, 48, 64)
+    obs, _ = env.reset(seed=1_000_000)
+    action, stack = policy.predict(obs, None, np.array([True]))
+    assert action.shape == (4,) and stack.depth.shape == (1, 3, 48, 64)
+    assert not stack.depth[0, :2].any() and np.array_equal(stack.depth[0, 2], obs["depth"][0])  # zeros before
+    obs2, *_ = env.step(action)
+    _, stack = policy.predict(obs2, stack, np.array([False]))
+    assert np.array_equal(stack.depth[0, 1], obs["depth"][0]) and np.array_equal(stack.depth[0, 2], obs2["depth"][0])
+    _, stack = policy.predict(obs, stack, np.array([True]))  # a new episode clears the stack
+    assert not stack.depth[0, :2].any()
+    assert evaluation.evaluate(str(path), EnvSpec(**HALL_ENV), [1_000_000])[0].steps > 0
+    env.close()
+    with pytest.raises(ConfigError, match="frame_stack"):
+        train(train_cfg(tmp_path, name="ppo3", policy={**SMALL_NET, "frame_stack": 3}))

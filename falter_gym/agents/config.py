@@ -46,6 +46,13 @@ class PolicyNet:
 
     features_dim: int = param(256, "NatureCNN output features", low=8, high=2048)
     net_arch: tuple[int, ...] = param((64, 64), "hidden layers of the policy and value heads", low=1)
+    frame_stack: int = param(
+        1,
+        "observations the policy sees at once (the newest last, zeros before the episode start; "
+        "falter_gym.agents.stacking); > 1 for falter imitate only",
+        low=1,
+        high=16,
+    )
 
 
 @dataclass(frozen=True)

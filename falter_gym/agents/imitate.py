@@ -25,12 +25,13 @@ from typing import Any
 import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
 
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.policies import SB3Policy
+from falter_gym.agents.stacking import stack_dataset, stacked_space
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
 from falter_gym.config import atomic_write_text, save_yaml
 
@@ -153,12 +154,20 @@ def collect_parallel(
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
 
-def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device) -> dict:
-    state = data.state[idx]
-    if norm is not None:
-        state = norm.normalize_obs({"state": state})["state"]
+def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device, k: int = 1) -> dict:
+    """The policy's input for samples ``idx``: the state normalised, then (``k`` > 1) ``k`` steps stacked."""
+    if k == 1:
+        depth, state = data.depth[idx], data.state[idx]
+        if norm is not None:
+            state = norm.normalize_obs({"state": state})["state"]
+    else:  # normalise each stacked step as SB3Policy does before stacking; empty slots stay zero
+        depth, state, valid = stack_dataset(data.depth, data.state, data.episode, idx, k)
+        if norm is not None:
+            m = data.state.shape[1]
+            state = norm.normalize_obs({"state": state.reshape(-1, m)})["state"].reshape(len(idx), k, m)
+            state = (state * valid[..., None]).reshape(len(idx), k * m)
     return {
-        "depth": torch.as_tensor(data.depth[idx], device=device),
+        "depth": torch.as_tensor(depth, device=device),
         "state": torch.as_tensor(np.asarray(state, np.float32), device=device),
     }
 
@@ -186,7 +195,7 @@ def bc_fit(
         total, batches = 0.0, 0
         for start in range(0, len(order), cfg.batch_size):
             idx = order[start : start + cfg.batch_size]
-            obs = _obs_tensors(data, idx, norm, policy.device)
+            obs = _obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
             actions = torch.as_tensor(data.action[idx], device=policy.device)
             _, log_prob, entropy = policy.evaluate_actions(obs, actions)
             loss = -log_prob.mean() - cfg.ent_weight * (entropy.mean() if entropy is not None else 0.0)
@@ -207,7 +216,9 @@ def bc_fit(
     return losses, errors
 
 
-def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024) -> float:
+def action_error(
+    model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024, k: int | None = None
+) -> float:
     """Mean squared error between the policy's deterministic actions (clipped to [-1, 1]) and the
     expert's, over ``data``."""
     if len(data) == 0:
@@ -218,9 +229,25 @@ def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset,
     with torch.no_grad():
         for start in range(0, len(data), batch):
             idx = np.arange(start, min(start + batch, len(data)))
-            act = policy._predict(_obs_tensors(data, idx, norm, policy.device), deterministic=True).cpu().numpy()
+            obs = _obs_tensors(data, idx, norm, policy.device, k or _stack_of(model))
+            act = policy._predict(obs, deterministic=True).cpu().numpy()
             errs.append(((np.clip(act, -1.0, 1.0) - data.action[idx]) ** 2).sum())
     return float(np.sum(errs) / data.action.size)
+
+
+class _SpacesOnly(VecEnvWrapper):
+    """Gives a model built for imitation the stacked observation space; imitation never steps it."""
+
+    def reset(self) -> Any:
+        raise RuntimeError("_SpacesOnly only carries spaces for building a model")
+
+    def step_wait(self) -> Any:
+        raise RuntimeError("_SpacesOnly only carries spaces for building a model")
+
+
+def _stack_of(model: BaseAlgorithm) -> int:
+    """Observations stacked in the model's input (1 for a plain policy)."""
+    return int(model.observation_space["depth"].shape[0])  # the env's depth image has one channel
 
 
 def train_config_of(cfg: ImitateConfig) -> TrainConfig:
@@ -247,7 +274,10 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     norm = VecNormalize(
         DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], norm_reward=True, training=False
     )
-    model = build_model(train_config_of(cfg), norm)
+    k = cfg.policy.frame_stack
+    model = build_model(
+        train_config_of(cfg), norm if k == 1 else _SpacesOnly(norm, stacked_space(norm.observation_space, k))
+    )
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
     val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)

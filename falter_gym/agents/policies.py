@@ -16,6 +16,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecNormalize
 
+from falter_gym.agents.stacking import FrameStack, stack_factor
+
 ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 #: Policy-class modules of the SB3 algorithms ``falter`` trains (PPO's lives in ``common.policies``).
 _POLICY_MODULES = {
@@ -115,8 +117,12 @@ def detect_algo(path: str | Path) -> str:
 class SB3Policy:
     """An SB3 model plus the ``VecNormalize`` statistics of its ``state`` key, applied before ``predict``."""
 
-    def __init__(self, model: BaseAlgorithm, normalizer: VecNormalize | None, path: Path | None = None) -> None:
+    def __init__(
+        self, model: BaseAlgorithm, normalizer: VecNormalize | None, path: Path | None = None, frame_stack: int = 1
+    ) -> None:
         self.model, self.normalizer, self.path = model, normalizer, path
+        self.frame_stack = frame_stack
+        """Observations the model sees at once (:mod:`falter_gym.agents.stacking`); kept in ``state``."""
 
     @classmethod
     def load(cls, path: str | Path, env: gym.Env | None = None) -> SB3Policy:
@@ -129,12 +135,20 @@ class SB3Policy:
             raise ModelFileError(
                 f"{path}: SB3 could not load it as {algo.upper()} ({type(err).__name__}: {err})"
             ) from err
+        k = 1
         if env is not None:
-            for what in ("observation_space", "action_space"):
-                mine, theirs = getattr(model, what), getattr(env, what)
-                if mine != theirs:
-                    raise ModelFileError(f"{path}: the model's {what} {mine} does not match the env's {theirs}")
-        return cls(model, load_normalizer(vecnormalize_path(path)), path)
+            if model.action_space != env.action_space:
+                raise ModelFileError(
+                    f"{path}: the model's action_space {model.action_space} does not match the env's {env.action_space}"
+                )
+            found = stack_factor(model.observation_space, env.observation_space)
+            if found is None:
+                raise ModelFileError(
+                    f"{path}: the model's observation_space {model.observation_space} does not match the env's "
+                    f"{env.observation_space} (nor k stacked copies of it)"
+                )
+            k = found
+        return cls(model, load_normalizer(vecnormalize_path(path)), path, k)
 
     def predict(
         self,
@@ -144,7 +158,19 @@ class SB3Policy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         obs = self.normalizer.normalize_obs(observation) if self.normalizer is not None else observation
-        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        if self.frame_stack == 1:
+            return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        single = np.ndim(obs["state"]) == 1
+        depth, vec = (obs["depth"][None], obs["state"][None]) if single else (obs["depth"], obs["state"])
+        stack = state if isinstance(state, FrameStack) else None
+        start = np.ones(len(vec), bool) if stack is None else episode_start
+        if stack is None:
+            stack = FrameStack(self.frame_stack, len(vec), depth.shape[1:], vec.shape[1])
+        stacked = stack.push(depth, vec, np.zeros(len(vec), bool) if start is None else start)
+        if single:
+            stacked = {key: v[0] for key, v in stacked.items()}
+        action, _ = self.model.predict(stacked, deterministic=deterministic)
+        return action, stack
 
 
 def load_policy(spec: str, env: gym.Env, seed: int = 0) -> Policy:

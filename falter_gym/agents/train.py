@@ -29,7 +29,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, TrainConfig
 from falter_gym.agents.envs import make_vec_env
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
-from falter_gym.config import atomic_write_text, save_yaml, to_dict
+from falter_gym.config import ConfigError, atomic_write_text, save_yaml, to_dict
 
 #: Training worlds of run seed ``s`` start at seed ``s * TRAIN_SEED_STRIDE`` of the training split.
 TRAIN_SEED_STRIDE = 100_000
@@ -157,6 +157,8 @@ def run_folder(cfg: TrainConfig) -> Path:
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
     """Train per ``cfg``; returns the final model's path. ``resume`` continues from the run folder's
     latest checkpoint up to ``total_timesteps``."""
+    if cfg.policy.frame_stack > 1:
+        raise ConfigError("policy.frame_stack > 1 is supported by falter imitate only (allowed here: 1)")
     out = run_folder(cfg)
     checkpoint = latest_checkpoint(out / "checkpoints") if resume else None
     if resume and checkpoint is None:
