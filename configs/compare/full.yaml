@@ -17,7 +17,8 @@ policies:
   - {name: dagger, policy: runs/dagger/model.zip}
   - {name: ppo, policy: runs/ppo/model.zip}
   - {name: dagger+ppo, policy: runs/ppo_finetune/checkpoints/rl_model_400000_steps.zip}
-training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune]
+  - {name: dagger 4 frames, policy: runs/dagger4/model.zip}   # policy.frame_stack=4
+training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger4]
 workers: 2
 videos: false
 trajectory_episodes: 4
