@@ -14,18 +14,9 @@ import math
 
 import numpy as np
 
+from falter_gym.jit import HAVE_NUMBA
+from falter_gym.jit import jit as _jit
 from falter_gym.planning.obstacle_map import ObstacleMap
-
-try:
-    from numba import njit as _njit
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    HAVE_NUMBA = False
-
-
-def _jit(fn):  # type: ignore[no-untyped-def]
-    return _njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
 
 
 def mark_ray_stretches_reference(

@@ -20,25 +20,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from falter_gym.jit import HAVE_NUMBA
+from falter_gym.jit import jit as _jit
 from falter_gym.planning import astar as _astar_reference
 from falter_gym.planning import line_of_sight as _los_reference
 from falter_gym.planning import simplify_path as _simplify_reference
-
-try:
-    from numba import njit as _njit
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    HAVE_NUMBA = False
 
 Cell = tuple[int, int]
 
 _DR = np.array([-1, 1, 0, 0, -1, -1, 1, 1], dtype=np.int64)
 _DC = np.array([0, 0, -1, 1, -1, 1, -1, 1], dtype=np.int64)
-
-
-def _jit(fn):  # type: ignore[no-untyped-def]
-    return _njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
 
 
 @_jit

@@ -14,16 +14,7 @@ import math
 
 import numpy as np
 
-try:
-    from numba import njit as _njit
-
-    HAVE_NUMBA = True
-except ImportError:  # pragma: no cover - exercised only where numba is missing
-    HAVE_NUMBA = False
-
-
-def _jit(fn):  # type: ignore[no-untyped-def]
-    return _njit(cache=True, nogil=True)(fn) if HAVE_NUMBA else fn
+from falter_gym.jit import jit as _jit
 
 
 @_jit
