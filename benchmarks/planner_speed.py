@@ -34,7 +34,7 @@ def record(width: int, height: int, n_frames: int) -> list[tuple[dict, ExpertMem
     while len(out) < n_frames:
         obs, _ = env.reset(seed=seed)
         seed += 1
-        memory, done = ExpertMemory(), False
+        memory, done = expert.new_memory(0), False  # with the known floor map, as predict() starts it
         while not done and len(out) < n_frames:
             out.append(({k: v.copy() for k, v in obs.items()}, copy.deepcopy(memory)))
             result = expert.plan(obs["depth"], obs["state"], memory)
