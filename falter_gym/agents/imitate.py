@@ -216,9 +216,7 @@ def bc_fit(
     return losses, errors
 
 
-def action_error(
-    model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024, k: int | None = None
-) -> float:
+def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024) -> float:
     """Mean squared error between the policy's deterministic actions (clipped to [-1, 1]) and the
     expert's, over ``data``."""
     if len(data) == 0:
@@ -229,7 +227,7 @@ def action_error(
     with torch.no_grad():
         for start in range(0, len(data), batch):
             idx = np.arange(start, min(start + batch, len(data)))
-            obs = _obs_tensors(data, idx, norm, policy.device, k or _stack_of(model))
+            obs = _obs_tensors(data, idx, norm, policy.device, _stack_of(model, data))
             act = policy._predict(obs, deterministic=True).cpu().numpy()
             errs.append(((np.clip(act, -1.0, 1.0) - data.action[idx]) ** 2).sum())
     return float(np.sum(errs) / data.action.size)
@@ -245,9 +243,9 @@ class _SpacesOnly(VecEnvWrapper):
         raise RuntimeError("_SpacesOnly only carries spaces for building a model")
 
 
-def _stack_of(model: BaseAlgorithm) -> int:
-    """Observations stacked in the model's input (1 for a plain policy)."""
-    return int(model.observation_space["depth"].shape[0])  # the env's depth image has one channel
+def _stack_of(model: BaseAlgorithm, data: Dataset) -> int:
+    """Recorded observations stacked in the model's input (1 for a plain policy)."""
+    return int(model.observation_space["depth"].shape[0]) // int(data.depth.shape[1])
 
 
 def train_config_of(cfg: ImitateConfig) -> TrainConfig:

@@ -162,11 +162,13 @@ class SB3Policy:
             return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
         single = np.ndim(obs["state"]) == 1
         depth, vec = (obs["depth"][None], obs["state"][None]) if single else (obs["depth"], obs["state"])
-        stack = state if isinstance(state, FrameStack) else None
-        start = np.ones(len(vec), bool) if stack is None else episode_start
-        if stack is None:
+        if isinstance(state, FrameStack):
+            stack = state
+            start = np.zeros(len(vec), bool) if episode_start is None else episode_start
+        else:  # a new stack: every env starts an episode
             stack = FrameStack(self.frame_stack, len(vec), depth.shape[1:], vec.shape[1])
-        stacked = stack.push(depth, vec, np.zeros(len(vec), bool) if start is None else start)
+            start = np.ones(len(vec), bool)
+        stacked = stack.push(depth, vec, start)
         if single:
             stacked = {key: v[0] for key, v in stacked.items()}
         action, _ = self.model.predict(stacked, deterministic=deterministic)

@@ -230,14 +230,6 @@ class _FrameCache:
     grids: dict[tuple[int, float, bool], np.ndarray] = field(default_factory=dict)
     cone: np.ndarray | None = None
     goals: dict[tuple[int, tuple[int, ...], tuple[int, ...]], tuple[int, int] | None] = field(default_factory=dict)
-    _index: tuple[np.ndarray, np.ndarray] | None = None
-
-    def index_grids(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-        """Row and column index arrays of a window of ``shape`` (``np.mgrid``), shared by the frame."""
-        if self._index is None or self._index[0].shape != tuple(shape):
-            self._index = tuple(np.mgrid[0 : shape[0], 0 : shape[1]])  # type: ignore[assignment]
-        assert self._index is not None
-        return self._index
 
     def inflated(self, band: int, occ: np.ndarray, radius: float, hidden: np.ndarray | None = None) -> np.ndarray:
         """``occ`` grown by ``radius`` [cells], plus the ``hidden`` cells when given (read-only result)."""
@@ -289,6 +281,7 @@ class FalterExpert:
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.known_maps: Callable[[int], KnownMap] | None = None
         """Env index -> that env's :class:`KnownMap` at its current episode; set by :meth:`from_env`."""
 
@@ -749,7 +742,7 @@ class FalterExpert:
             return dict.fromkeys(others, False)
         # Only the first obstacle on the corridor counts (the next one may need another height): its
         # blocked cells up to the first gap along the corridor wider than the copter.
-        rr, cc = frame.index_grids(occ0.shape)
+        rr, cc = self._window_index(occ0.shape[0])
         axis = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
         along = (rr - a[0]) * axis[0] + (cc - a[1]) * axis[1]  # [cells]
         d = np.sort(along[blocked])
@@ -794,6 +787,13 @@ class FalterExpert:
             frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & ring
         return occ, lo, unseen & ~frame.cone
 
+    def _window_index(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """Row and column index arrays (``np.mgrid``) of a ``size`` x ``size`` planning window, computed once."""
+        if size not in self._index:
+            rr, cc = np.mgrid[0:size, 0:size]
+            self._index[size] = (rr, cc)
+        return self._index[size]
+
     def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray]:
         """For a ``size`` x ``size`` window centred on the copter's cell: each cell's bearing [rad] from it,
         and whether it lies in the ring the camera sees ahead (beyond the copter's own disc, within
@@ -801,7 +801,7 @@ class FalterExpert:
         cached = self._cones.get(size)
         if cached is None:
             c, cam = self.cfg, self.camera
-            rr, cc = np.mgrid[0:size, 0:size]
+            rr, cc = self._window_index(size)
             ctr = size // 2
             dy, dx = (rr - ctr) * c.map_resolution, (cc - ctr) * c.map_resolution
             dist = np.hypot(dx, dy)
@@ -850,10 +850,10 @@ class FalterExpert:
                 if escape is None:
                     return None
                 origin, start = start, escape
-        if origin is not None:
-            found = self._band_path_from(omap, grid, start, wp_odom, lo, previous, side, require_goal, frame)
-            return None if found is None else np.vstack([omap.to_xy(np.asarray(origin) + lo), found])
-        return self._band_path_from(omap, grid, start, wp_odom, lo, previous, side, require_goal, frame)
+        found = self._band_path_from(omap, grid, start, wp_odom, lo, previous, side, require_goal, frame)
+        if found is None or origin is None:
+            return found
+        return np.vstack([omap.to_xy(np.asarray(origin) + lo), found])  # out of the inflation first
 
     def _band_path_from(
         self,
@@ -892,7 +892,7 @@ class FalterExpert:
             found = None
             if side:
                 # Keep detouring on the committed side: close the other half-plane beyond the copter.
-                rr, cc = frame.index_grids(grid.shape)
+                rr, cc = self._window_index(grid.shape[0])
                 lr, lc = goal_cell[0] - start[0], goal_cell[1] - start[1]
                 cross = lc * (rr - start[0]) - lr * (cc - start[1])  # > 0: left of start -> goal (x=col, y=row)
                 along = lc * (cc - start[1]) + lr * (rr - start[0])

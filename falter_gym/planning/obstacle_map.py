@@ -38,26 +38,26 @@ class ObstacleMap:
             np.zeros((len(band_centres), n, n), bool),
         )
 
-    def mark_seen(self, xy: np.ndarray, band: int | np.ndarray | None = None) -> None:
-        """Mark the cells of ``(N, 2)`` odometry points [m] as observed in ``band``: one band index, one
-        per point (``(N,)`` ints), or all bands if None."""
+    def mark_seen(self, xy: np.ndarray, band: int | None = None) -> None:
+        """Mark the cells of ``(N, 2)`` odometry points [m] as observed in ``band`` (all bands if None)."""
         assert self.seen is not None
-        rc = self.to_cell(np.asarray(xy, float).reshape(-1, 2))
-        ok = (rc[:, 0] >= 0) & (rc[:, 1] >= 0) & (rc[:, 0] < self.size) & (rc[:, 1] < self.size)
+        rc = self._cells(xy)
         if band is None:
-            self.seen[:, rc[ok, 0], rc[ok, 1]] = True
-        elif np.ndim(band):
-            self.seen[np.asarray(band)[ok], rc[ok, 0], rc[ok, 1]] = True
+            self.seen[:, rc[:, 0], rc[:, 1]] = True
         else:
-            self.seen[band, rc[ok, 0], rc[ok, 1]] = True
+            self.seen[band, rc[:, 0], rc[:, 1]] = True
 
     def add_known(self, xy: np.ndarray) -> None:
         """Mark the cells of ``(N, 2)`` odometry points [m] as known obstacles (full height: every band)."""
         if self.known is None:
             self.known = np.zeros(self.counts.shape[1:], bool)
+        rc = self._cells(xy)
+        self.known[rc[:, 0], rc[:, 1]] = True
+
+    def _cells(self, xy: np.ndarray) -> np.ndarray:
+        """``(M, 2)`` cells of the ``(N, 2)`` odometry points [m] that lie on the map."""
         rc = self.to_cell(np.asarray(xy, float).reshape(-1, 2))
-        ok = (rc[:, 0] >= 0) & (rc[:, 1] >= 0) & (rc[:, 0] < self.size) & (rc[:, 1] < self.size)
-        self.known[rc[ok, 0], rc[ok, 1]] = True
+        return rc[((rc >= 0) & (rc < self.size)).all(axis=1)]
 
     @property
     def size(self) -> int:
@@ -79,7 +79,7 @@ class ObstacleMap:
         if len(points) == 0:
             return
         rc = self.to_cell(points[:, :2])
-        ok = (rc >= 0).all(axis=1) & (rc < self.size).all(axis=1)
+        ok = ((rc >= 0) & (rc < self.size)).all(axis=1)
         rc, z = rc[ok], points[ok, 2]
         for k, centre in enumerate(self.band_centres):
             sel = np.abs(z - centre) <= self.band_half
