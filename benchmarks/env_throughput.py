@@ -209,15 +209,22 @@ def _make_rooms() -> gym.Env:
     return gym.make("falter_gym:falter_gym/Rooms-v0")
 
 
-def bench_subproc(n_envs: int, n_steps: int, seed: int, inline: bool = False) -> float:
-    """Total agent steps/s of a ``SubprocVecEnv`` with ``n_envs`` workers (scheduled by the OS over the
-    process's cores), random actions, auto-resets included. With ``inline``, falter_gym's
-    ``InlineSubprocVecEnv``: env 0 in this process, stepped while the ``n_envs - 1`` workers step."""
+def bench_subproc(n_envs: int, n_steps: int, seed: int, kind: str = "subproc", n_workers: int = 2) -> float:
+    """Total agent steps/s of a vectorised ``Rooms-v0`` with ``n_envs`` envs (processes scheduled by the OS
+    over the process's cores), random actions, auto-resets included. ``kind``: ``subproc`` (SB3's
+    ``SubprocVecEnv``, one worker per env), ``inline`` (falter_gym's ``InlineSubprocVecEnv``: env 0 in
+    this process, stepped while the ``n_envs - 1`` workers step) or ``grouped`` (falter_gym's
+    ``GroupedSubprocVecEnv``: the envs split over ``n_workers`` processes). ``n_steps`` counts steps of
+    the vectorised env."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    from falter_gym.agents.vec_env import InlineSubprocVecEnv
+    from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
 
-    venv = (InlineSubprocVecEnv if inline else SubprocVecEnv)([_make_rooms] * n_envs)
+    fns = [_make_rooms] * n_envs
+    if kind == "grouped":
+        venv = GroupedSubprocVecEnv(fns, n_workers)
+    else:
+        venv = {"subproc": SubprocVecEnv, "inline": InlineSubprocVecEnv}[kind](fns)
     try:
         venv.seed(seed)
         venv.reset()
@@ -304,6 +311,9 @@ def main() -> None:
     parser.add_argument("--expert-steps", type=int, default=1500, help="agent steps per expert repeat")
     parser.add_argument("--resets", type=int, default=100, help="resets per reset() repeat")
     parser.add_argument("--vec-steps", type=int, default=1500, help="VecEnv steps per env per repeat")
+    parser.add_argument(
+        "--envs-per-worker", type=int, default=8, help="envs per worker process of the GroupedSubprocVecEnv rows"
+    )
     parser.add_argument("--seed", type=int, default=1_000_000, help="first episode seed (held-out split)")
     parser.add_argument("--no-vec", action="store_true", help="skip the SubprocVecEnv rows")
     parser.add_argument("--no-expert", action="store_true", help="skip the expert row (neither imported nor run)")
@@ -383,13 +393,15 @@ def main() -> None:
 
     vec_rows: list[Row] = []
     if not args.no_vec and len(all_cores) >= 2:
-        one, two, two_inline, base_rate, indep, ipc_one, ipc_two = [], [], [], [], [], [], []
+        one, two, two_inline, grouped, base_rate, indep, ipc_one, ipc_two = [], [], [], [], [], [], [], []
+        per_worker = args.envs_per_worker
         for rep in range(args.repeats):
             s = args.seed + 100_000 * rep + 30_000
             os.sched_setaffinity(0, set(all_cores))
             one.append(bench_subproc(1, args.vec_steps, s))
             two.append(bench_subproc(2, args.vec_steps, s))
-            two_inline.append(bench_subproc(2, args.vec_steps, s, inline=True))
+            two_inline.append(bench_subproc(2, args.vec_steps, s, kind="inline"))
+            grouped.append(bench_subproc(2 * per_worker, max(100, args.vec_steps // per_worker), s, kind="grouped"))
             ipc_one.append(bench_subproc_constant(1, args.vec_steps))
             ipc_two.append(bench_subproc_constant(2, args.vec_steps))
             indep.append(bench_independent(all_cores[:2], args.vec_steps, s))
@@ -406,6 +418,8 @@ def main() -> None:
             Row("2-process scaling over 1-worker SubprocVecEnv", "x", [a / b for a, b in zip(two, one)], 2),
             Row("InlineSubprocVecEnv, 2 envs (1 inline + 1 worker)", "steps/s", two_inline, 0),
             Row("  its scaling over one process", "x", [a / b for a, b in zip(two_inline, base_rate)], 2),
+            Row(f"GroupedSubprocVecEnv, 2 workers x {per_worker} envs", "steps/s", grouped, 0),
+            Row("  its scaling over one process", "x", [a / b for a, b in zip(grouped, base_rate)], 2),
             Row("SubprocVecEnv of a no-work env, 1 worker (IPC only)", "steps/s", ipc_one, 0),
             Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
             Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
@@ -435,6 +449,12 @@ def main() -> None:
     if vec_rows:
         targets.append(("2-process SubprocVecEnv >= 1.7x", statistics.median(vec_rows[3].values) >= 1.7))
         targets.append(("2-process InlineSubprocVecEnv >= 1.7x", statistics.median(vec_rows[6].values) >= 1.7))
+        targets.append(
+            (
+                f"2-process GroupedSubprocVecEnv ({per_worker} envs each) >= 1.7x",
+                statistics.median(vec_rows[8].values) >= 1.7,
+            )
+        )
     print("-" * 100)
     print("targets: " + "; ".join(f"{name}: {'met' if ok else 'NOT met'}" for name, ok in targets))
 

@@ -1,14 +1,17 @@
-"""InlineSubprocVecEnv: the same results as SB3's SubprocVecEnv, env 0 stepped in the calling process."""
+"""InlineSubprocVecEnv: the same results as SB3's SubprocVecEnv, env 0 stepped in the calling process;
+GroupedSubprocVecEnv: the same results as a DummyVecEnv, the envs split over worker processes."""
 
 from __future__ import annotations
+
+import os
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
 import falter_gym  # noqa: F401
-from falter_gym.agents.vec_env import InlineSubprocVecEnv
+from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
 
 ENV_ID = "falter_gym:falter_gym/Rooms-v0"
 
@@ -61,3 +64,57 @@ def test_inline_attribute_access_maps_indices_and_wraps() -> None:
         venv.close()
     with pytest.raises(ValueError, match="at least 2 envs"):
         InlineSubprocVecEnv([_make])
+
+
+def test_grouped_steps_exactly_like_dummy() -> None:
+    ref = _run(DummyVecEnv([_make] * 5))
+    venv = GroupedSubprocVecEnv([_make] * 5, n_workers=2, start_method="forkserver")
+    assert venv.groups == [[0, 1], [2, 3, 4]]
+    got = _run(venv)
+    for key in ("depth", "state"):
+        np.testing.assert_array_equal(got[0][key], ref[0][key])
+    dones = 0
+    for (o1, r1, d1, p1), (o2, r2, d2, p2) in zip(got[1:], ref[1:]):
+        for key in ("depth", "state"):
+            np.testing.assert_array_equal(o1[key], o2[key])
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        assert p1 == p2
+        dones += int(d1.sum())
+    assert dones >= 5  # every env auto-reset at least once
+
+
+def test_grouped_attribute_access_maps_indices() -> None:
+    venv = GroupedSubprocVecEnv([_make] * 3, n_workers=2, start_method="forkserver")
+    try:
+        venv.seed(1_000_000)
+        venv.reset()
+        goals = [w.goal.tolist() for w in venv.get_attr("world")]
+        assert len({tuple(g) for g in goals}) == 3  # three different worlds, in env order
+        assert [w.goal.tolist() for w in venv.get_attr("world", [2, 0])] == [goals[2], goals[0]]
+        assert venv.env_is_wrapped(gym.wrappers.TimeLimit) == [True] * 3
+        venv.set_attr("probe", 7, [1])
+        assert venv.get_attr("probe", [1]) == [7]
+        obs = VecNormalize(venv, norm_obs_keys=["state"]).reset()
+        assert obs["state"].shape == (3, 15) and obs["depth"].dtype == np.uint8
+    finally:
+        venv.close()
+    with pytest.raises(ValueError, match="n_workers must be in 1..3"):
+        GroupedSubprocVecEnv([_make] * 3, n_workers=4)
+
+
+def test_make_vec_env_grouped_and_bad_name() -> None:
+    from falter_gym.agents.config import EnvSpec
+    from falter_gym.agents.envs import make_vec_env
+
+    spec = EnvSpec(max_episode_steps=30)
+    venv = make_vec_env(spec, 4, "train", 0, "grouped")
+    try:
+        assert isinstance(venv, GroupedSubprocVecEnv)
+        assert len(venv.groups) == min(4, len(os.sched_getaffinity(0)))
+        assert sorted(i for g in venv.groups for i in g) == [0, 1, 2, 3]
+        assert venv.reset()["depth"].shape == (4, 1, 48, 64)
+    finally:
+        venv.close()
+    with pytest.raises(ValueError, match="allowed values: subproc, inline, grouped, dummy"):
+        make_vec_env(spec, 2, "train", 0, "threads")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -9,7 +10,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec
-from falter_gym.agents.vec_env import InlineSubprocVecEnv
+from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
 
 
 class SplitSeeds(gym.Wrapper):
@@ -79,4 +80,7 @@ def make_vec_env(
         return SubprocVecEnv(fns, start_method="forkserver")
     if vec_env == "inline" and n_envs > 1:
         return InlineSubprocVecEnv(fns, start_method="forkserver")
+    if vec_env == "grouped" and n_envs > 1:
+        workers = min(n_envs, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+        return GroupedSubprocVecEnv(fns, n_workers=workers, start_method="forkserver")
     return DummyVecEnv(fns)

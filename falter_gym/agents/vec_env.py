@@ -1,4 +1,6 @@
-"""A ``SubprocVecEnv`` whose first env steps in the calling process.
+"""Two ``SubprocVecEnv`` variants for a machine with few cores, where the IPC round trip is the cost.
+
+:class:`InlineSubprocVecEnv`: a ``SubprocVecEnv`` whose first env steps in the calling process.
 
 With SB3's ``SubprocVecEnv`` the main process sends the actions and then sleeps until every worker has
 answered; on a 2-core machine the round trip (waking a process on the other core, ~0.25 ms) costs most
@@ -7,17 +9,30 @@ it *while* the workers step theirs, so one env's step hides the other's round tr
 same as ``SubprocVecEnv``'s for the same env functions and seeds: each env is stepped by the same code
 (``DummyVecEnv`` in-process, ``SubprocVecEnv`` workers for the rest), only the schedule differs; env
 0's reward passes ``DummyVecEnv``'s float32 buffer, so it is rounded to float32.
+
+:class:`GroupedSubprocVecEnv`: ``n_envs`` envs in ``n_workers`` processes, each stepping its share of the
+envs one after another in a ``DummyVecEnv``: one round trip per worker and step carries several env
+steps, so the round trip's cost is shared by them. Each env is stepped by ``DummyVecEnv`` (auto-reset,
+``terminal_observation``, ``TimeLimit.truncated`` as SB3 sets them); results equal a ``DummyVecEnv`` of
+the same env functions, with rewards in float32 like its buffer.
 """
 
 from __future__ import annotations
 
+import multiprocessing as mp
 from collections.abc import Callable, Sequence
+from multiprocessing.connection import Connection
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
+from stable_baselines3.common.vec_env.base_vec_env import (
+    CloudpickleWrapper,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
 
 
 def _concat(parts: list[Any]) -> Any:
@@ -100,3 +115,129 @@ class InlineSubprocVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return self._merge(indices, lambda child, ids: child.env_is_wrapped(wrapper_class, ids))
+
+
+def _group_worker(remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper) -> None:
+    """A :class:`GroupedSubprocVecEnv` worker: a ``DummyVecEnv`` of its env functions, driven by
+    ``(command, data)`` messages: ``step`` (actions), ``reset`` (seeds, options), ``spaces``, ``call`` (a
+    ``DummyVecEnv`` method name, args, kwargs) and ``close``."""
+    parent_remote.close()
+    venv = DummyVecEnv(env_fns.var)
+    try:
+        while True:
+            cmd, data = remote.recv()
+            if cmd == "step":
+                remote.send(venv.step(data))
+            elif cmd == "reset":
+                venv._seeds, venv._options = data
+                obs = venv.reset()
+                remote.send((obs, venv.reset_infos))
+            elif cmd == "spaces":
+                remote.send((venv.observation_space, venv.action_space))
+            elif cmd == "call":
+                name, args, kwargs = data
+                remote.send(getattr(venv, name)(*args, **kwargs))
+            elif cmd == "close":
+                venv.close()
+                remote.close()
+                break
+            else:
+                raise NotImplementedError(f"GroupedSubprocVecEnv worker: unknown command {cmd!r}")
+    except (EOFError, KeyboardInterrupt):
+        pass
+
+
+class GroupedSubprocVecEnv(VecEnv):
+    """``env_fns`` split into ``n_workers`` contiguous groups, each group a ``DummyVecEnv`` in one process."""
+
+    def __init__(
+        self, env_fns: list[Callable[[], gym.Env]], n_workers: int = 2, start_method: str | None = None
+    ) -> None:
+        n = len(env_fns)
+        if not 1 <= n_workers <= n:
+            raise ValueError(
+                f"GroupedSubprocVecEnv: n_workers must be in 1..{n} (one env at least per worker), got {n_workers}"
+            )
+        if start_method is None:
+            start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        ctx = mp.get_context(start_method)
+        bounds = np.linspace(0, n, n_workers + 1).round().astype(int)
+        self.groups = [list(range(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        self.remotes: list[Connection] = []
+        self.processes = []
+        for group in self.groups:
+            remote, work_remote = ctx.Pipe()
+            fns = CloudpickleWrapper([env_fns[i] for i in group])
+            process = ctx.Process(target=_group_worker, args=(work_remote, remote, fns), daemon=True)
+            process.start()
+            work_remote.close()
+            self.remotes.append(remote)
+            self.processes.append(process)
+        self.remotes[0].send(("spaces", None))
+        observation_space, action_space = self.remotes[0].recv()
+        super().__init__(n, observation_space, action_space)
+        self.closed = False
+
+    def _call(self, name: str, indices: VecEnvIndices, *args: Any, **kwargs: Any) -> list[Any]:
+        """``DummyVecEnv.<name>(*args, indices=<local>, **kwargs)`` on the workers holding ``indices``,
+        results in the order of ``indices``."""
+        idx = list(self._get_indices(indices))
+        asked = []
+        for w, group in enumerate(self.groups):
+            local = [group.index(i) for i in idx if i in group]
+            if local:
+                self.remotes[w].send(("call", (name, args, {**kwargs, "indices": local})))
+                asked.append((w, local))
+        out: dict[int, Any] = {}
+        for w, local in asked:
+            values = self.remotes[w].recv()
+            for j, value in zip(local, [None] * len(local) if values is None else values):  # set_attr: None
+                out[self.groups[w][j]] = value
+        return [out[i] for i in idx]
+
+    def reset(self) -> VecEnvObs:
+        for remote, group in zip(self.remotes, self.groups):
+            remote.send(("reset", ([self._seeds[i] for i in group], [self._options[i] for i in group])))
+        replies = [remote.recv() for remote in self.remotes]
+        self.reset_infos = [info for _, infos in replies for info in infos]
+        self._reset_seeds()
+        self._reset_options()
+        return _concat([obs for obs, _ in replies])
+
+    def step_async(self, actions: np.ndarray) -> None:
+        actions = np.asarray(actions)
+        for remote, group in zip(self.remotes, self.groups):
+            remote.send(("step", actions[group[0] : group[-1] + 1]))
+
+    def step_wait(self) -> VecEnvStepReturn:
+        replies = [remote.recv() for remote in self.remotes]
+        obs, rewards, dones, infos = zip(*replies)
+        return _concat(list(obs)), np.concatenate(rewards), np.concatenate(dones), [i for part in infos for i in part]
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        for remote in self.remotes:
+            remote.send(("close", None))
+        for process in self.processes:
+            process.join()
+        self.closed = True
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        for remote in self.remotes:
+            remote.send(("call", ("get_images", (), {})))
+        return [image for remote in self.remotes for image in remote.recv()]
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        return self._call("get_attr", indices, attr_name)
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        self._call("set_attr", indices, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
+        return self._call("env_method", indices, method_name, *method_args, **method_kwargs)
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return self._call("env_is_wrapped", indices, wrapper_class)

@@ -681,7 +681,12 @@ class FalterExpert:
                 break
         if best is None:
             memory.path = None
-            return PlanResult(self._map_brake(depth, math.atan2(wp[1], wp[0]), height, memory), binary, mode="brake")
+            return PlanResult(
+                self._map_brake(depth, math.atan2(wp[1], wp[0]), height, memory),
+                binary,
+                mode="brake",
+                extra={"why": "no path"},
+            )
         _, memory.band, path_xy, target_h = best
         memory.path = path_xy
         memory.side = self._detour_side(path_xy, p)
@@ -701,7 +706,12 @@ class FalterExpert:
         if abs(bearing) < math.radians(_TUBE_CHECK_DEG):  # the current frame checks the path at the target height
             clear = self.tube_clearance(pts - np.array([0.0, 0.0, dz]), direction, c.slow_clearance, memory.margin)
         if clear < c.stop_clearance:  # (keeps the side of a turn already under way: no dithering)
-            return PlanResult(self._map_brake(depth, bearing, height, memory), binary, mode="brake")
+            return PlanResult(
+                self._map_brake(depth, bearing, height, memory),
+                binary,
+                mode="brake",
+                extra={"why": "tube", "clearance": clear},
+            )
         memory.turn, memory.stuck, memory.brake_height = 0.0, 0, None
         # Known-free space around the path: fly the path direction itself (sideways too), slower while the
         # camera does not yet look along it, and turn the camera toward it.
