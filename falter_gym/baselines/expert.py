@@ -70,6 +70,12 @@ class ExpertConfig:
     backtrack_distance: float = param(
         1.5, "how far back along its own flown trail (known free space) a stuck copter retreats [m]", low=0.2
     )
+    probe_retreats: int = param(
+        2,
+        "times per episode the copter backs off along its trail to look under/over an obstacle it came too "
+        "close to observe the gap of (the target unreachable meanwhile; 0 = never)",
+        low=0,
+    )
     backtrack_speed: float = param(0.3, "speed of the retreat, fraction of max_speed", low=0.05, high=1.0)
     escape_radius: float = param(
         0.4, "a start inside a mapped obstacle's inflation plans out via the nearest free cell this near [m]", low=0.0
@@ -80,6 +86,11 @@ class ExpertConfig:
         True,
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
+    )
+    column_prior: bool = param(
+        True,
+        "obstacles are columns standing on the floor or hanging from the ceiling: the copter's own cell in a "
+        "band above it is free when its own band is there (climbing in place needs no view straight up)",
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
@@ -185,6 +196,8 @@ class ExpertMemory:
     brake_height: float | None = None
     backtrack_left: float = 0.0
     """Distance [m] still to retreat along the trail (0: not retreating)."""
+    probes: int = 0
+    """Retreats made to observe a gap under/over an obstacle (``probe_retreats``)."""
 
 
 @dataclass(frozen=True)
@@ -280,7 +293,7 @@ class FalterExpert:
         self.map_stride = max(1, camera.width // 64)
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
         self._memory: list[ExpertMemory] = []
-        self._cones: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._cones: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.known_maps: Callable[[int], KnownMap] | None = None
         """Env index -> that env's :class:`KnownMap` at its current episode; set by :meth:`from_env`."""
@@ -638,7 +651,7 @@ class FalterExpert:
             + [k for k in range(1, len(c.band_centres)) if k != memory.band]
         )
         frame = _FrameCache()  # band windows and their inflations, this frame
-        clears = self._other_bands_clear(omap, p, targets[0], half, frame)
+        clears, look_back = self._other_bands_clear(omap, p, targets[0], half, height, frame)
         if c.vertical_first:
             clear = sorted((k for k, ok in clears.items() if ok), key=lambda k: (k != memory.band, k))
             order = clear + [k for k in order if k not in clear]
@@ -668,6 +681,7 @@ class FalterExpert:
                             memory.yaw,
                             frame,
                             squeeze=k == memory.band,
+                            climb=bool(k) and c.band_centres[k] > height,
                         )
                         if path_xy is not None:
                             memory.margin = margin
@@ -679,6 +693,15 @@ class FalterExpert:
                     break
             if best is not None:
                 break
+        reachable = best is not None and require
+        if not reachable and look_back > 0.0 and memory.probes < c.probe_retreats and len(memory.trail) > 1:
+            # The target is out of reach in every band, and the gap under/over the obstacle in the way
+            # is unobserved because the camera came too close to look under/over it: back off and look.
+            memory.probes += 1
+            memory.backtrack_left, memory.stuck = look_back, 0
+            retreat = self._retreat(p, height, memory)
+            if retreat is not None:
+                return PlanResult(retreat, binary, mode="backtrack", extra={"why": "look"})
         if best is None:
             memory.path = None
             return PlanResult(
@@ -732,12 +755,16 @@ class FalterExpert:
         )
 
     def _other_bands_clear(
-        self, omap: ObstacleMap, p: np.ndarray, target: np.ndarray, half: int, frame: _FrameCache
-    ) -> dict[int, bool]:
+        self, omap: ObstacleMap, p: np.ndarray, target: np.ndarray, half: int, height: float, frame: _FrameCache
+    ) -> tuple[dict[int, bool], float]:
         """Per band ``k >= 1``: True if the straight corridor toward ``target`` is blocked at cruise height
         by something that the memory has seen is absent at band ``k``'s height (a hanging or low obstacle,
         not a full-height one). Only the first obstacle along the corridor is judged, up to the copter's
-        width past its far side."""
+        width past its far side; known walls never count as it.
+
+        Also how far [m] the copter, at ``height`` [m], must back off to see that band under/over the
+        obstacle within the camera's vertical field of view, where a band is not mapped as occupied there
+        but unobserved (0 when no band is)."""
         c, cam = self.cfg, self.camera
         others = range(1, len(c.band_centres))
         occ0, lo = omap.window(0, p, half, c.map_min_hits)
@@ -748,8 +775,10 @@ class FalterExpert:
         cv2.line(corridor, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 1, thickness=width)
         corridor = corridor.astype(bool)
         blocked = occ0 & corridor
+        if omap.known is not None:  # walls are full height: judge only the clutter in the corridor
+            blocked &= ~self._known_window(omap, lo, occ0.shape[0])
         if not blocked.any():
-            return dict.fromkeys(others, False)
+            return dict.fromkeys(others, False), 0.0
         # Only the first obstacle on the corridor counts (the next one may need another height): its
         # blocked cells up to the first gap along the corridor wider than the copter.
         rr, cc = self._window_index(occ0.shape[0])
@@ -758,16 +787,35 @@ class FalterExpert:
         d = np.sort(along[blocked])
         gap = np.flatnonzero(np.diff(d) > width)
         end = d[gap[0]] if len(gap) else d[-1]
-        first = corridor & (along <= end + width / 2.0)
-        out = {}
+        first = blocked & (along <= end + width / 2.0)  # the first obstacle's cells
+        out, look_back = {}, 0.0
+        near = float(d[0]) * c.map_resolution  # [m] to the obstacle's nearest cell
+        eye = height + cam.camera_offset[2]
+        tan_half = math.tan(math.radians(cam.vfov_deg / 2.0))
         for k in others:
             occk, _ = omap.window(k, p, half, c.map_min_hits)
             if (occk & first).any():
                 out[k] = False
                 continue
             unseen_k, _ = omap.window(k, p, half, 10**6, unseen_blocks=True)
-            out[k] = not bool((unseen_k & blocked & first).any())  # the gap at that height has been observed
-        return out
+            out[k] = not bool((unseen_k & first).any())  # the gap at that height has been observed
+            if not out[k]:  # the band's edge nearest the camera's height is in view from this far
+                zc = c.band_centres[k]
+                edge = zc + c.band_half if zc < eye else zc - c.band_half
+                look_back = max(look_back, abs(eye - edge) / tan_half + c.map_resolution - near)
+        return out, look_back
+
+    @staticmethod
+    def _known_window(omap: ObstacleMap, lo: np.ndarray, size: int) -> np.ndarray:
+        """The known walls in the ``size`` x ``size`` window at corner cell ``lo``, grown by one cell (the
+        camera's points on a wall's faces land in the cells beside its map cells)."""
+        assert omap.known is not None
+        out = np.zeros((size, size), bool)
+        r0, c0 = max(lo[0], 0), max(lo[1], 0)
+        r1, c1 = min(lo[0] + size, omap.size), min(lo[1] + size, omap.size)
+        if r1 > r0 and c1 > c0:
+            out[r0 - lo[0] : r1 - lo[0], c0 - lo[1] : c1 - lo[1]] = omap.known[r0:r1, c0:c1]
+        return cv2.dilate(out.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
 
     @staticmethod
     def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
@@ -779,7 +827,14 @@ class FalterExpert:
         return 0 if abs(cross) < 0.15 else (1 if cross > 0 else -1)
 
     def _band_view(
-        self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, yaw: float, frame: _FrameCache
+        self,
+        omap: ObstacleMap,
+        band: int,
+        p: np.ndarray,
+        half: int,
+        yaw: float,
+        frame: _FrameCache,
+        own_seen: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """One band's window around ``p``: occupied cells, the window's corner cell, and the cells that
         block only because they were never observed (None when ``known_space_only`` is off). Unobserved
@@ -792,10 +847,13 @@ class FalterExpert:
             return occ, lo, None
         unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
         if frame.cone is None:  # the same for every band: the window's centre and the yaw are
-            bearing, ring = self._cone_geometry(occ.shape[0])
+            bearing, ring, _ = self._cone_geometry(occ.shape[0])
             rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
             frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & ring
-        return occ, lo, unseen & ~frame.cone
+        hidden = unseen & ~frame.cone
+        if own_seen:  # (a band above the copter, with column_prior)
+            hidden &= ~self._cone_geometry(occ.shape[0])[2]
+        return occ, lo, hidden
 
     def _window_index(self, size: int) -> tuple[np.ndarray, np.ndarray]:
         """Row and column index arrays (``np.mgrid``) of a ``size`` x ``size`` planning window, computed once."""
@@ -804,10 +862,11 @@ class FalterExpert:
             self._index[size] = (rr, cc)
         return self._index[size]
 
-    def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+    def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For a ``size`` x ``size`` window centred on the copter's cell: each cell's bearing [rad] from it,
-        and whether it lies in the ring the camera sees ahead (beyond the copter's own disc, within
-        range). Fixed per window size (the copter's cell is always the centre), so computed once."""
+        whether it lies in the ring the camera sees ahead (beyond the copter's own disc, within range), and
+        whether it lies in that disc. Fixed per window size (the copter's cell is always the centre), so
+        computed once."""
         cached = self._cones.get(size)
         if cached is None:
             c, cam = self.cfg, self.camera
@@ -816,7 +875,11 @@ class FalterExpert:
             dy, dx = (rr - ctr) * c.map_resolution, (cc - ctr) * c.map_resolution
             dist = np.hypot(dx, dy)
             own = cam.copter_width / 2.0 + c.map_margin  # the copter's own disc is not ahead of it
-            cached = self._cones[size] = (np.arctan2(dy, dx), (dist < cam.max_depth + 0.5) & (dist > own))
+            cached = self._cones[size] = (
+                np.arctan2(dy, dx),
+                (dist < cam.max_depth + 0.5) & (dist > own),
+                dist <= own,
+            )
         return cached
 
     def _band_path(
@@ -833,18 +896,20 @@ class FalterExpert:
         yaw: float = 0.0,
         frame: _FrameCache | None = None,
         squeeze: bool = True,
+        climb: bool = False,
     ) -> np.ndarray | None:
         """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
 
         A still collision-free ``previous`` path is kept (from its next vertex on), so that the detour
         does not flip sides between frames. With ``squeeze`` a start inside the margin (but outside the
         copter's radius) may still plan out; without it (a band the copter would change height into, in
-        place) the start must be clear with the full margin."""
+        place) the start must be clear with the full margin. With ``climb`` (a band above the copter) and
+        ``column_prior``, the copter's own disc counts as observed in it (its camera cannot look straight up)."""
         c, cam = self.cfg, self.camera
         frame = frame if frame is not None else _FrameCache()
         view = frame.views.get(band)
-        if view is None:
-            view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame)
+        if view is None:  # (climb is the same for every call of one band in one frame)
+            view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame, climb and c.column_prior)
         occ, lo, hidden = view
         grid = frame.inflated(band, occ, radius, hidden)
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
