@@ -87,10 +87,11 @@ class ExpertConfig:
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
-    column_prior: bool = param(
+    climb_blind: bool = param(
         True,
-        "obstacles are columns standing on the floor or hanging from the ceiling: the copter's own cell in a "
-        "band above it is free when its own band is there (climbing in place needs no view straight up)",
+        "climb in place into a band above even where the camera never saw it at the copter's own cell (it "
+        "cannot look straight up): free unless the memory maps an obstacle there. A risk taken: under an "
+        "obstacle whose far part was never seen the copter may climb into it",
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
@@ -851,7 +852,7 @@ class FalterExpert:
             rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
             frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & ring
         hidden = unseen & ~frame.cone
-        if own_seen:  # (a band above the copter, with column_prior)
+        if own_seen:  # (a band above the copter, with climb_blind)
             hidden &= ~self._cone_geometry(occ.shape[0])[2]
         return occ, lo, hidden
 
@@ -904,12 +905,12 @@ class FalterExpert:
         does not flip sides between frames. With ``squeeze`` a start inside the margin (but outside the
         copter's radius) may still plan out; without it (a band the copter would change height into, in
         place) the start must be clear with the full margin. With ``climb`` (a band above the copter) and
-        ``column_prior``, the copter's own disc counts as observed in it (its camera cannot look straight up)."""
+        ``climb_blind``, the copter's own disc counts as observed in it (its camera cannot look straight up)."""
         c, cam = self.cfg, self.camera
         frame = frame if frame is not None else _FrameCache()
         view = frame.views.get(band)
         if view is None:  # (climb is the same for every call of one band in one frame)
-            view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame, climb and c.column_prior)
+            view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame, climb and c.climb_blind)
         occ, lo, hidden = view
         grid = frame.inflated(band, occ, radius, hidden)
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
