@@ -90,8 +90,13 @@ class ExpertConfig:
     climb_blind: bool = param(
         True,
         "climb in place into a band above even where the camera never saw it at the copter's own cell (it "
-        "cannot look straight up): free unless the memory maps an obstacle there. A risk taken: under an "
-        "obstacle whose far part was never seen the copter may climb into it",
+        "cannot look straight up) when the memory maps no obstacle of that band within climb_blind_distance",
+    )
+    climb_blind_distance: float = param(
+        1.5,
+        "a blind climb needs this clearance [m] from obstacles mapped in the band above (from the front face "
+        "of an obstacle it flew under: its far part was never seen)",
+        low=0.0,
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
@@ -294,7 +299,7 @@ class FalterExpert:
         self.map_stride = max(1, camera.width // 64)
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
         self._memory: list[ExpertMemory] = []
-        self._cones: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._cones: dict[int, tuple[np.ndarray, ...]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.known_maps: Callable[[int], KnownMap] | None = None
         """Env index -> that env's :class:`KnownMap` at its current episode; set by :meth:`from_env`."""
@@ -848,12 +853,17 @@ class FalterExpert:
             return occ, lo, None
         unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
         if frame.cone is None:  # the same for every band: the window's centre and the yaw are
-            bearing, ring, _ = self._cone_geometry(occ.shape[0])
+            bearing, ring, _, _ = self._cone_geometry(occ.shape[0])
             rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
             frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & ring
         hidden = unseen & ~frame.cone
         if own_seen:  # (a band above the copter, with climb_blind)
-            hidden &= ~self._cone_geometry(occ.shape[0])[2]
+            _, _, own, dist = self._cone_geometry(occ.shape[0])
+            clutter = occ & (dist <= c.climb_blind_distance)
+            if omap.known is not None:
+                clutter &= ~self._known_window(omap, lo, occ.shape[0])
+            if not clutter.any():
+                hidden &= ~own
         return occ, lo, hidden
 
     def _window_index(self, size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -863,11 +873,11 @@ class FalterExpert:
             self._index[size] = (rr, cc)
         return self._index[size]
 
-    def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """For a ``size`` x ``size`` window centred on the copter's cell: each cell's bearing [rad] from it,
-        whether it lies in the ring the camera sees ahead (beyond the copter's own disc, within range), and
-        whether it lies in that disc. Fixed per window size (the copter's cell is always the centre), so
-        computed once."""
+        whether it lies in the ring the camera sees ahead (beyond the copter's own disc, within range),
+        whether it lies in that disc, and its distance [m]. Fixed per window size (the copter's cell is
+        always the centre), so computed once."""
         cached = self._cones.get(size)
         if cached is None:
             c, cam = self.cfg, self.camera
@@ -880,6 +890,7 @@ class FalterExpert:
                 np.arctan2(dy, dx),
                 (dist < cam.max_depth + 0.5) & (dist > own),
                 dist <= own,
+                dist,
             )
         return cached
 
@@ -905,7 +916,8 @@ class FalterExpert:
         does not flip sides between frames. With ``squeeze`` a start inside the margin (but outside the
         copter's radius) may still plan out; without it (a band the copter would change height into, in
         place) the start must be clear with the full margin. With ``climb`` (a band above the copter) and
-        ``climb_blind``, the copter's own disc counts as observed in it (its camera cannot look straight up)."""
+        ``climb_blind``, the copter's own disc counts as observed in it (its camera cannot look straight
+        up) unless an obstacle is mapped in it within ``climb_blind_distance``."""
         c, cam = self.cfg, self.camera
         frame = frame if frame is not None else _FrameCache()
         view = frame.views.get(band)

@@ -61,6 +61,12 @@ class ClutterConfig:
     span_probability: float = param(
         0.5, "probability that a hanging/low obstacle spans the corridor (forces vertical avoidance)", low=0.0, high=1.0
     )
+    span_spacing: float = param(
+        1.5,
+        "clutter-free distance [m] around a corridor-spanning obstacle: room to change height before and "
+        "after it (a low obstacle right behind a hanging one leaves no way through)",
+        low=0.0,
+    )
     clearance: float = param(1.2, "clutter-free radius around start and goal [m]", low=0.0)
     door_clearance: float = param(1.0, "clutter-free radius around door centres [m]", low=0.0)
     vertical_clearance: float = param(0.8, "smallest vertical gap [m] a copter can fly through", low=0.1)
@@ -310,6 +316,9 @@ def _place_clutter(
     # (the same cells as on the full grid: rasterisation and dilation are local).
     spacing = 0.3 / res  # [cells] clutter-to-clutter inflation
     margin = disc_kernel(spacing).shape[0] // 2
+    span_space = cc.span_spacing / res  # [cells] around corridor-spanning obstacles
+    span_margin = disc_kernel(span_space).shape[0] // 2 if span_space > 0 else 0
+    placed = np.zeros(shape, bool)  # the clutter's footprints so far
     areas = np.array([(r[2] - r[0]) * (r[3] - r[1]) for r in regions])
     # rng.choice(len(regions), p=areas / areas.sum()) draws one rng.random() against this CDF.
     region_cdf = (areas / areas.sum()).cumsum()
@@ -355,9 +364,16 @@ def _place_clutter(
                 foot = fill_polygons(polys, shape, (r0, c0, r1, c1))
                 if check and (foot & grow[r0:r1, c0:c1]).any():
                     continue
+                if not check and span_space > 0:  # a span keeps span_spacing from all other clutter
+                    q0, p0, q1, p1 = polygon_window(polys, shape, span_margin)
+                    wide = dilate(fill_polygons(polys, shape, (q0, p0, q1, p1)), span_space)
+                    if (wide & placed[q0:q1, p0:p1]).any():
+                        continue
+                    grow[q0:q1, p0:p1] |= wide  # (and later clutter from it)
                 clutter.extend(cand)
                 if foot.size:
                     grow[r0:r1, c0:c1] |= dilate(foot, spacing)
+                    placed[r0:r1, c0:c1] |= foot
                 obstacles.append(Obstacle(oid, kind, color))
                 break
     return clutter, obstacles
