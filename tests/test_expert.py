@@ -196,3 +196,64 @@ def test_a_stuck_copter_retreats_along_its_own_trail_not_straight_back():
     assert memory2.trail[-1][0] == 1.0 and memory2.trail[-1][1] < y
     assert memory2.backtrack_left == 0.0 and memory2.path is None
     env.close()
+
+
+def _memory_map():
+    """A 20 m obstacle memory (0.1 m cells, bands at 1.5, 0.7, 2.3 m); the copter at the origin, heading +x."""
+    from falter_gym.planning.obstacle_map import ObstacleMap
+
+    return ObstacleMap.empty(20.0, 0.1, (1.5, 0.7, 2.3), 0.25)
+
+
+def _block(omap, band, x0, x1, y0, y1, hits=5):
+    """Hit counts in ``band`` over the cells of the rectangle [x0, x1] x [y0, y1] [m]."""
+    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, 0.05), np.arange(y0, y1 + 1e-9, 0.05))
+    rc = omap.to_cell(np.column_stack([xs.ravel(), ys.ravel()]))
+    omap.counts[band][rc[:, 0], rc[:, 1]] = hits
+
+
+def test_vertical_decision_judges_the_obstacle_not_the_walls_and_asks_to_back_off_when_too_close():
+    """A hanging obstacle across the straight corridor 2 m ahead, mapped at cruise height only. Seen free
+    beneath (band 1): passing under is clear, even with a known wall cell inside the corridor before it
+    (walls are full height and must not count as the obstacle). Never seen above (band 2): not clear.
+    The same obstacle 0.6 m ahead with nothing seen beneath or above: not clear, and the copter must back
+    off until the nearer of the two bands' edges (band 1's top at 0.95 m; band 2's bottom at 2.05 m
+    needs more) is inside the camera's view from 1.42 m: (1.42 - 0.95) / tan(21.5 deg) + 0.1 - 0.6 =
+    0.70 m."""
+    from falter_gym.baselines.expert import _FrameCache
+
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    omap = _memory_map()
+    _block(omap, 0, 2.0, 2.3, -1.2, 1.2)
+    omap.seen[1][:] = True
+    omap.add_known(np.array([[1.0, 0.0]]))
+    p, target = np.zeros(2), np.array([3.0, 0.0])
+    clears, back = expert._other_bands_clear(omap, p, target, 35, 1.5, _FrameCache())
+    assert clears == {1: True, 2: False}
+    omap2 = _memory_map()
+    _block(omap2, 0, 0.6, 0.9, -1.2, 1.2)
+    clears2, back2 = expert._other_bands_clear(omap2, p, target, 35, 1.5, _FrameCache())
+    assert clears2 == {1: False, 2: False}
+    eye = 1.5 + expert.camera.camera_offset[2]
+    assert back2 == pytest.approx((eye - 0.95) / np.tan(np.radians(21.5)) + 0.1 - 0.6, abs=0.11)
+    env.close()
+
+
+def test_blind_climb_needs_distance_from_obstacles_mapped_above():
+    """The copter's own cell in a band above it is never seen (the camera cannot look up). It counts as
+    free for a climb in place, unless an obstacle is mapped in that band within climb_blind_distance."""
+    from falter_gym.baselines.expert import _FrameCache
+
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    omap = _memory_map()
+    own = expert._cone_geometry(71)[2]
+    _, _, hidden = expert._band_view(omap, 0, np.zeros(2), 35, 0.0, _FrameCache(), own_seen=True)
+    assert not hidden[own].any()
+    _, _, hidden = expert._band_view(omap, 0, np.zeros(2), 35, 0.0, _FrameCache(), own_seen=False)
+    assert hidden[own].all()
+    _block(omap, 0, -1.3, -1.0, -1.0, 1.0)  # the front face of an obstacle flown under, 1.0 m behind
+    _, _, hidden = expert._band_view(omap, 0, np.zeros(2), 35, 0.0, _FrameCache(), own_seen=True)
+    assert hidden[own].all()
+    env.close()

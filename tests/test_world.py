@@ -150,3 +150,37 @@ def test_png_floor_plan(tmp_path):
     assert w.route[:, 1].min() < 2.0
     # At least start -> below the wall end (5.0, 2.0 - radius) -> goal.
     assert w.shortest_path_length > 2 * np.hypot(4.0, 4.95 - (2.0 - RADIUS)) - 0.05
+
+
+def test_corridor_spanning_obstacles_keep_their_spacing_from_other_clutter():
+    """With every hanging/low obstacle spanning a corridor, no other clutter comes within span_spacing of
+    one (footprint to footprint, up to a cell): room to change height before and after it."""
+    from dataclasses import replace
+
+    from falter_gym.envs.world import dilate, rasterize
+
+    clutter = replace(CFG.clutter, span_probability=1.0, hanging=(2, 2), low=(2, 2), boxes=(4, 6), pillars=(2, 3))
+    cfg = replace(CFG, clutter=clutter)
+    res, spans_seen = cfg.resolution, 0
+    for seed in range(10):
+        w = generate_rooms(cfg, RoomsConfig(), np.random.default_rng(seed), RADIUS)
+        p = w.primitives
+        shape = w.floor_map.shape
+        box_ids, cyl_ids = np.asarray(p.box_ids), np.asarray(p.cylinder_ids)
+        feet = {
+            o.obstacle_id: rasterize(
+                p, shape, res, box_mask=box_ids == o.obstacle_id, cylinder_mask=cyl_ids == o.obstacle_id
+            )
+            for o in w.obstacles
+        }
+        for o in w.obstacles:
+            if o.kind not in (Kind.HANGING, Kind.LOW):
+                continue
+            row = p.boxes[box_ids == o.obstacle_id][0]
+            if row[6] != 0.0 or max(row[3], row[4]) < 0.85:  # spans are axis-aligned and wall to wall
+                continue
+            spans_seen += 1
+            near = dilate(feet[o.obstacle_id], clutter.span_spacing / res - 1.0)
+            for other, foot in feet.items():
+                assert other == o.obstacle_id or not (near & foot).any(), (seed, o.obstacle_id, other)
+    assert spans_seen >= 10

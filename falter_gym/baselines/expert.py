@@ -768,9 +768,9 @@ class FalterExpert:
         not a full-height one). Only the first obstacle along the corridor is judged, up to the copter's
         width past its far side; known walls never count as it.
 
-        Also how far [m] the copter, at ``height`` [m], must back off to see that band under/over the
-        obstacle within the camera's vertical field of view, where a band is not mapped as occupied there
-        but unobserved (0 when no band is)."""
+        Also how far [m] the copter, at ``height`` [m], must back off to see a band under/over the obstacle
+        within the camera's vertical field of view, where a band is not mapped as occupied there but
+        unobserved: the least such distance over those bands (0 when there is none)."""
         c, cam = self.cfg, self.camera
         others = range(1, len(c.band_centres))
         occ0, lo = omap.window(0, p, half, c.map_min_hits)
@@ -794,7 +794,7 @@ class FalterExpert:
         gap = np.flatnonzero(np.diff(d) > width)
         end = d[gap[0]] if len(gap) else d[-1]
         first = blocked & (along <= end + width / 2.0)  # the first obstacle's cells
-        out, look_back = {}, 0.0
+        out, backs = {}, []
         near = float(d[0]) * c.map_resolution  # [m] to the obstacle's nearest cell
         eye = height + cam.camera_offset[2]
         tan_half = math.tan(math.radians(cam.vfov_deg / 2.0))
@@ -808,8 +808,8 @@ class FalterExpert:
             if not out[k]:  # the band's edge nearest the camera's height is in view from this far
                 zc = c.band_centres[k]
                 edge = zc + c.band_half if zc < eye else zc - c.band_half
-                look_back = max(look_back, abs(eye - edge) / tan_half + c.map_resolution - near)
-        return out, look_back
+                backs.append(abs(eye - edge) / tan_half + c.map_resolution - near)
+        return out, max(0.0, min(backs, default=0.0))
 
     @staticmethod
     def _known_window(omap: ObstacleMap, lo: np.ndarray, size: int) -> np.ndarray:
