@@ -184,3 +184,17 @@ def test_corridor_spanning_obstacles_keep_their_spacing_from_other_clutter():
             for other, foot in feet.items():
                 assert other == o.obstacle_id or not (near & foot).any(), (seed, o.obstacle_id, other)
     assert spans_seen >= 10
+
+
+def test_dilate_box_is_exactly_dilate():
+    from falter_gym.envs.world import dilate, dilate_box
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        grid = np.zeros((int(rng.integers(5, 40)), int(rng.integers(5, 40))), bool)
+        r0, c0 = int(rng.integers(0, grid.shape[0])), int(rng.integers(0, grid.shape[1]))
+        grid[r0 : r0 + int(rng.integers(1, 12)), c0 : c0 + int(rng.integers(1, 12))] = True
+        if rng.random() < 0.3:  # not one rectangle: the general path
+            grid[int(rng.integers(0, grid.shape[0])), int(rng.integers(0, grid.shape[1]))] = True
+        radius = float(rng.uniform(0.0, 16.0))
+        np.testing.assert_array_equal(dilate_box(grid, radius), dilate(grid, radius))

@@ -14,3 +14,9 @@ map_turn_first_deg: 25.0
 min_margin: 0.07
 stuck_frames: 45
 backtrack_distance: 1.5
+# Session 4: back off (at most twice) to look under/over an obstacle the camera came too close to see
+# the gap of; climb in place into a band above without seeing the own cell there (the camera cannot
+# look up), unless an obstacle is mapped in that band within 1.5 m (one flown under).
+probe_retreats: 2
+climb_blind: true
+climb_blind_distance: 1.5

@@ -20,6 +20,7 @@ from falter_gym.envs.world import (
     Obstacle,
     World,
     dilate,
+    dilate_box,
     disc_kernel,
     fill_polygons,
     footprint_polygons,
@@ -366,7 +367,7 @@ def _place_clutter(
                     continue
                 if not check and span_space > 0:  # a span keeps span_spacing from all other clutter
                     q0, p0, q1, p1 = polygon_window(polys, shape, span_margin)
-                    wide = dilate(fill_polygons(polys, shape, (q0, p0, q1, p1)), span_space)
+                    wide = dilate_box(fill_polygons(polys, shape, (q0, p0, q1, p1)), span_space)
                     if (wide & placed[q0:q1, p0:p1]).any():
                         continue
                     grow[q0:q1, p0:p1] |= wide  # (and later clutter from it)

@@ -113,6 +113,23 @@ def dilate(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
     return grown.view(bool)
 
 
+def dilate_box(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
+    """Exactly :func:`dilate`, in closed form when the occupied cells form one solid axis-aligned rectangle
+    (a cell is grown into iff its row and column offsets to the rectangle ``(er, ec)`` satisfy
+    ``er^2 + ec^2 <= radius^2``, the disc kernel's own test); any other input goes to :func:`dilate`."""
+    occ = np.asarray(occupancy, dtype=bool)
+    rows, cols = np.flatnonzero(occ.any(axis=1)), np.flatnonzero(occ.any(axis=0))
+    if radius_cells <= 0 or len(rows) == 0:
+        return occ.copy()
+    a0, a1, b0, b1 = rows[0], rows[-1], cols[0], cols[-1]
+    if not occ[a0 : a1 + 1, b0 : b1 + 1].all():
+        return dilate(occ, radius_cells)
+    r, c = np.arange(occ.shape[0]), np.arange(occ.shape[1])
+    er = np.maximum(np.maximum(a0 - r, r - a1), 0)
+    ec = np.maximum(np.maximum(b0 - c, c - b1), 0)
+    return (er[:, None] ** 2 + ec[None, :] ** 2) <= radius_cells**2
+
+
 #: Fixed-point bits of the polygon vertices passed to ``cv2.fillConvexPoly`` (1/16 cell).
 _SHIFT = 4
 _CIRCLE = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)

@@ -8,7 +8,7 @@ env:
   max_episode_steps: null
 n_envs: 2
 vec_env: subproc
-total_timesteps: 400000
+total_timesteps: 100000
 seed: 0
 normalize_state: true
 policy:
@@ -16,6 +16,7 @@ policy:
   net_arch:
   - 64
   - 64
+  frame_stack: 1
 ppo:
   learning_rate: 5.0e-05
   batch_size: 128

@@ -13,6 +13,7 @@ policy:
   net_arch:
   - 64
   - 64
+  frame_stack: 1
 ppo:
   learning_rate: 0.0003
   batch_size: 128
