@@ -48,22 +48,36 @@ def test_inline_steps_exactly_like_subproc() -> None:
     assert dones >= 3  # every env auto-reset at least once
 
 
-def test_inline_attribute_access_maps_indices_and_wraps() -> None:
-    venv = InlineSubprocVecEnv([_make] * 3, start_method="forkserver")
+@pytest.mark.parametrize(
+    "make_venv",
+    [
+        lambda fns: InlineSubprocVecEnv(fns, start_method="forkserver"),
+        lambda fns: GroupedSubprocVecEnv(fns, n_workers=2, start_method="forkserver"),
+    ],
+    ids=["inline", "grouped"],
+)
+def test_attribute_access_maps_indices_and_wraps(make_venv) -> None:
+    venv = make_venv([_make] * 3)
     try:
         venv.seed(1_000_000)
         venv.reset()
-        seeds = [w.goal.tolist() for w in venv.get_attr("world")]
-        assert len({tuple(g) for g in seeds}) == 3  # three different worlds, in env order
-        assert [w.goal.tolist() for w in venv.get_attr("world", [2, 0])] == [seeds[2], seeds[0]]
+        goals = [w.goal.tolist() for w in venv.get_attr("world")]
+        assert len({tuple(g) for g in goals}) == 3  # three different worlds, in env order
+        assert [w.goal.tolist() for w in venv.get_attr("world", [2, 0])] == [goals[2], goals[0]]
         assert venv.env_is_wrapped(gym.wrappers.TimeLimit) == [True] * 3
-        norm = VecNormalize(venv, norm_obs_keys=["state"])
-        obs = norm.reset()
+        venv.set_attr("probe", 7, [1])
+        assert venv.get_attr("probe", [1]) == [7]
+        obs = VecNormalize(venv, norm_obs_keys=["state"]).reset()
         assert obs["state"].shape == (3, 15) and obs["depth"].dtype == np.uint8
     finally:
         venv.close()
+
+
+def test_bad_sizes_are_clear_errors() -> None:
     with pytest.raises(ValueError, match="at least 2 envs"):
         InlineSubprocVecEnv([_make])
+    with pytest.raises(ValueError, match="n_workers must be in 1..3"):
+        GroupedSubprocVecEnv([_make] * 3, n_workers=4)
 
 
 def test_grouped_steps_exactly_like_dummy() -> None:
@@ -82,25 +96,6 @@ def test_grouped_steps_exactly_like_dummy() -> None:
         assert p1 == p2
         dones += int(d1.sum())
     assert dones >= 5  # every env auto-reset at least once
-
-
-def test_grouped_attribute_access_maps_indices() -> None:
-    venv = GroupedSubprocVecEnv([_make] * 3, n_workers=2, start_method="forkserver")
-    try:
-        venv.seed(1_000_000)
-        venv.reset()
-        goals = [w.goal.tolist() for w in venv.get_attr("world")]
-        assert len({tuple(g) for g in goals}) == 3  # three different worlds, in env order
-        assert [w.goal.tolist() for w in venv.get_attr("world", [2, 0])] == [goals[2], goals[0]]
-        assert venv.env_is_wrapped(gym.wrappers.TimeLimit) == [True] * 3
-        venv.set_attr("probe", 7, [1])
-        assert venv.get_attr("probe", [1]) == [7]
-        obs = VecNormalize(venv, norm_obs_keys=["state"]).reset()
-        assert obs["state"].shape == (3, 15) and obs["depth"].dtype == np.uint8
-    finally:
-        venv.close()
-    with pytest.raises(ValueError, match="n_workers must be in 1..3"):
-        GroupedSubprocVecEnv([_make] * 3, n_workers=4)
 
 
 def test_make_vec_env_grouped_and_bad_name() -> None:

@@ -249,6 +249,8 @@ class _FrameCache:
     grids: dict[tuple[int, float, bool], np.ndarray] = field(default_factory=dict)
     cone: np.ndarray | None = None
     goals: dict[tuple[int, tuple[int, ...], tuple[int, ...]], tuple[int, int] | None] = field(default_factory=dict)
+    walls: np.ndarray | None = None
+    """The window's known walls, grown by one cell (:meth:`FalterExpert._known_window`)."""
 
     def inflated(self, band: int, occ: np.ndarray, radius: float, hidden: np.ndarray | None = None) -> np.ndarray:
         """``occ`` grown by ``radius`` [cells], plus the ``hidden`` cells when given (read-only result)."""
@@ -782,7 +784,7 @@ class FalterExpert:
         corridor = corridor.astype(bool)
         blocked = occ0 & corridor
         if omap.known is not None:  # walls are full height: judge only the clutter in the corridor
-            blocked &= ~self._known_window(omap, lo, occ0.shape[0])
+            blocked &= ~self._known_window(omap, lo, occ0.shape[0], frame)
         if not blocked.any():
             return dict.fromkeys(others, False), 0.0
         # Only the first obstacle on the corridor counts (the next one may need another height): its
@@ -812,16 +814,21 @@ class FalterExpert:
         return out, max(0.0, min(backs, default=0.0))
 
     @staticmethod
-    def _known_window(omap: ObstacleMap, lo: np.ndarray, size: int) -> np.ndarray:
+    def _known_window(omap: ObstacleMap, lo: np.ndarray, size: int, frame: _FrameCache) -> np.ndarray:
         """The known walls in the ``size`` x ``size`` window at corner cell ``lo``, grown by one cell (the
-        camera's points on a wall's faces land in the cells beside its map cells)."""
+        camera's points on a wall's faces land in the cells beside its map cells); once per frame (the
+        window is the same for every band)."""
         assert omap.known is not None
+        if frame.walls is not None:
+            return frame.walls
         out = np.zeros((size, size), bool)
         r0, c0 = max(lo[0], 0), max(lo[1], 0)
         r1, c1 = min(lo[0] + size, omap.size), min(lo[1] + size, omap.size)
         if r1 > r0 and c1 > c0:
             out[r0 - lo[0] : r1 - lo[0], c0 - lo[1] : c1 - lo[1]] = omap.known[r0:r1, c0:c1]
-        return cv2.dilate(out.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+        frame.walls = cv2.dilate(out.view(np.uint8), np.ones((3, 3), np.uint8)).view(bool)
+        frame.walls.flags.writeable = False
+        return frame.walls
 
     @staticmethod
     def _detour_side(path_xy: np.ndarray, p: np.ndarray) -> int:
@@ -861,7 +868,7 @@ class FalterExpert:
             _, _, own, dist = self._cone_geometry(occ.shape[0])
             clutter = occ & (dist <= c.climb_blind_distance)
             if omap.known is not None:
-                clutter &= ~self._known_window(omap, lo, occ.shape[0])
+                clutter &= ~self._known_window(omap, lo, occ.shape[0], frame)
             if not clutter.any():
                 hidden &= ~own
         return occ, lo, hidden
