@@ -31,21 +31,28 @@ def _run(venv, steps: int = 70) -> list:
     return out
 
 
-def test_inline_steps_exactly_like_subproc() -> None:
-    ref = _run(SubprocVecEnv([_make] * 3, start_method="forkserver"))
-    got = _run(InlineSubprocVecEnv([_make] * 3, start_method="forkserver"))
+def _same_runs(got: list, ref: list, exact_rewards_from: int) -> int:
+    """Assert two :func:`_run` results equal (observations, dones, positions exactly; rewards of envs from
+    ``exact_rewards_from`` on exactly, the others to float32 rounding); returns the number of dones."""
     for key in ("depth", "state"):
         np.testing.assert_array_equal(got[0][key], ref[0][key])
     dones = 0
     for (o1, r1, d1, p1), (o2, r2, d2, p2) in zip(got[1:], ref[1:]):
         for key in ("depth", "state"):
             np.testing.assert_array_equal(o1[key], o2[key])
-        np.testing.assert_allclose(r1, r2, rtol=1e-6)  # env 0's reward went through DummyVecEnv's float32
-        np.testing.assert_array_equal(r1[1:], r2[1:])
+        np.testing.assert_allclose(r1, r2, rtol=1e-6)
+        np.testing.assert_array_equal(r1[exact_rewards_from:], r2[exact_rewards_from:])
         np.testing.assert_array_equal(d1, d2)
         assert p1 == p2
         dones += int(d1.sum())
-    assert dones >= 3  # every env auto-reset at least once
+    return dones
+
+
+def test_inline_steps_exactly_like_subproc() -> None:
+    ref = _run(SubprocVecEnv([_make] * 3, start_method="forkserver"))
+    got = _run(InlineSubprocVecEnv([_make] * 3, start_method="forkserver"))
+    # env 0's reward went through DummyVecEnv's float32 buffer: equal to float32 rounding, the rest exactly.
+    assert _same_runs(got, ref, exact_rewards_from=1) >= 3  # every env auto-reset at least once
 
 
 @pytest.mark.parametrize(
@@ -85,17 +92,7 @@ def test_grouped_steps_exactly_like_dummy() -> None:
     venv = GroupedSubprocVecEnv([_make] * 5, n_workers=2, start_method="forkserver")
     assert venv.groups == [[0, 1], [2, 3, 4]]
     got = _run(venv)
-    for key in ("depth", "state"):
-        np.testing.assert_array_equal(got[0][key], ref[0][key])
-    dones = 0
-    for (o1, r1, d1, p1), (o2, r2, d2, p2) in zip(got[1:], ref[1:]):
-        for key in ("depth", "state"):
-            np.testing.assert_array_equal(o1[key], o2[key])
-        np.testing.assert_array_equal(r1, r2)
-        np.testing.assert_array_equal(d1, d2)
-        assert p1 == p2
-        dones += int(d1.sum())
-    assert dones >= 5  # every env auto-reset at least once
+    assert _same_runs(got, ref, exact_rewards_from=0) >= 5  # every env auto-reset at least once
 
 
 def test_make_vec_env_grouped_and_bad_name() -> None:

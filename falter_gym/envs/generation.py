@@ -318,7 +318,7 @@ def _place_clutter(
     spacing = 0.3 / res  # [cells] clutter-to-clutter inflation
     margin = disc_kernel(spacing).shape[0] // 2
     span_space = cc.span_spacing / res  # [cells] around corridor-spanning obstacles
-    span_margin = disc_kernel(span_space).shape[0] // 2 if span_space > 0 else 0
+    span_margin = math.floor(span_space)  # the half side of its disc kernel
     placed = np.zeros(shape, bool)  # the clutter's footprints so far
     areas = np.array([(r[2] - r[0]) * (r[3] - r[1]) for r in regions])
     # rng.choice(len(regions), p=areas / areas.sum()) draws one rng.random() against this CDF.
