@@ -272,13 +272,17 @@ def test_frame_stacked_imitation_trains_loads_and_keeps_its_stack_in_the_recurre
     assert policy.frame_stack == 3 and policy.model.observation_space["depth"].shape == (3, 48, 64)
     obs, _ = env.reset(seed=1_000_000)
     action, stack = policy.predict(obs, None, np.array([True]))
-    assert action.shape == (4,) and stack.depth.shape == (1, 3, 48, 64)
-    assert not stack.depth[0, :2].any() and np.array_equal(stack.depth[0, 2], obs["depth"][0])  # zeros before
+    assert action.shape == (4,) and stack.stack.depth.shape == (1, 3, 48, 64)
+    assert not stack.stack.depth[0, :2].any() and np.array_equal(
+        stack.stack.depth[0, 2], obs["depth"][0]
+    )  # zeros before
     obs2, *_ = env.step(action)
     _, stack = policy.predict(obs2, stack, np.array([False]))
-    assert np.array_equal(stack.depth[0, 1], obs["depth"][0]) and np.array_equal(stack.depth[0, 2], obs2["depth"][0])
+    assert np.array_equal(stack.stack.depth[0, 1], obs["depth"][0]) and np.array_equal(
+        stack.stack.depth[0, 2], obs2["depth"][0]
+    )
     _, stack = policy.predict(obs, stack, np.array([True]))  # a new episode clears the stack
-    assert not stack.depth[0, :2].any()
+    assert not stack.stack.depth[0, :2].any()
     assert evaluation.evaluate(str(path), EnvSpec(**HALL_ENV), [1_000_000])[0].steps > 0
     env.close()
     with pytest.raises(ConfigError, match="frame_stack"):

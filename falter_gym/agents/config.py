@@ -53,6 +53,17 @@ class PolicyNet:
         low=1,
         high=16,
     )
+    memory_map: int = param(
+        0,
+        "side [px] of the egocentric obstacle-memory image the policy reads beside the depth frame "
+        "(falter_gym.agents.memory; 0: none, else >= 36); for falter imitate only",
+        low=0,
+        high=256,
+    )
+
+    def __post_init__(self) -> None:
+        if 0 < self.memory_map < 36:
+            raise ValueError(f"policy.memory_map {self.memory_map}: allowed values: 0 (none) or 36..256 [px]")
 
 
 @dataclass(frozen=True)

@@ -30,12 +30,15 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNorm
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
+from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.agents.stacking import stack_dataset, stacked_space
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
 from falter_gym.config import atomic_write_text, save_yaml
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
+#: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory).
+OPTIONAL_KEYS = (MAP_KEY,)
 #: Seed offsets, inside one run seed's block of training worlds, of round 0 and each DAgger round.
 ROUND_STRIDE = 10_000
 
@@ -43,20 +46,28 @@ ROUND_STRIDE = 10_000
 @dataclass
 class Dataset:
     """Expert-labelled observations: ``depth (N, 1, H, W) uint8``, ``state (N, S) float32``,
-    ``action (N, 4) float32`` (the expert's), ``episode (N,) int64`` (the episode's seed)."""
+    ``action (N, 4) float32`` (the expert's), ``episode (N,) int64`` (the episode's seed), and for a
+    memory-map policy ``map (N, bands, M, M) uint8`` (the memory image at each step)."""
 
     depth: np.ndarray
     state: np.ndarray
     action: np.ndarray
     episode: np.ndarray
+    map: np.ndarray | None = None
+
+    def _keys(self) -> tuple[str, ...]:
+        return DATASET_KEYS + tuple(k for k in OPTIONAL_KEYS if getattr(self, k) is not None)
 
     def __len__(self) -> int:
         return len(self.action)
 
     @classmethod
     def join(cls, parts: list[Dataset]) -> Dataset:
-        """All ``parts`` in order, concatenated once."""
-        return cls(*(np.concatenate([getattr(p, k) for p in parts]) for k in DATASET_KEYS))
+        """All ``parts`` in order, concatenated once (they must all hold the same keys)."""
+        keys = parts[0]._keys()
+        if any(p._keys() != keys for p in parts):
+            raise ValueError(f"datasets with different keys cannot be joined: {sorted({p._keys() for p in parts})}")
+        return cls(**{k: np.concatenate([getattr(p, k) for p in parts]) for k in keys})
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Compressed ``.npz``, written atomically."""
@@ -65,7 +76,7 @@ class Dataset:
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz")
         os.close(fd)
         try:
-            np.savez_compressed(tmp, **{k: getattr(self, k) for k in DATASET_KEYS})
+            np.savez_compressed(tmp, **{k: getattr(self, k) for k in self._keys()})
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
@@ -81,13 +92,13 @@ class Dataset:
                 missing = [k for k in DATASET_KEYS if k not in data]
                 if missing:
                     raise ValueError(f"dataset {path} lacks {missing}; expected keys {', '.join(DATASET_KEYS)}")
-                out = cls(*(data[k] for k in DATASET_KEYS))
+                out = cls(**{k: data[k] for k in DATASET_KEYS + OPTIONAL_KEYS if k in data})
         except ValueError:
             raise
         except Exception as err:  # noqa: BLE001
             raise ValueError(f"dataset {path} is not a readable .npz ({type(err).__name__}: {err})") from err
         n = len(out.action)
-        if any(len(getattr(out, k)) != n for k in DATASET_KEYS) or out.action.ndim != 2:
+        if any(len(getattr(out, k)) != n for k in out._keys()) or out.action.ndim != 2:
             raise ValueError(f"dataset {path}: arrays of unequal length or a malformed action array")
         return out
 
@@ -99,10 +110,12 @@ def collect(
     beta: float,
     max_steps: int,
     mix_seed: int,
+    memory_map: int,
     seeds: list[int],
 ) -> tuple[Dataset, list[dict[str, float]]]:
     """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
-    (``learner_path``, an SB3 zip); every observation is labelled with the expert's action."""
+    (``learner_path``, an SB3 zip); every observation is labelled with the expert's action. With
+    ``memory_map`` > 0 the memory image of that side [px] is recorded with every step."""
     from falter_gym.baselines import FalterExpert
 
     torch.set_num_threads(1)
@@ -110,17 +123,21 @@ def collect(
     try:
         expert = FalterExpert.from_env(env, expert_preset)
         learner = SB3Policy.load(learner_path, env) if learner_path is not None and beta < 1.0 else None
+        mapper = MemoryMapper.from_env(env, memory_map) if memory_map else None
         parts: list[Dataset] = []
         stats = []
         for seed in seeds:
             rng = np.random.default_rng([mix_seed, seed])
             obs, _ = env.reset(seed=seed)
-            depth, state, action = [], [], []
-            memory, lstate, start = None, None, np.array([True])
+            depth, state, action, images = [], [], [], []
+            memory, lstate, start, maps = None, None, np.array([True]), None
             done, steps, info = False, 0, {}
             while not done and steps < max_steps:
                 label, memory = expert.predict(obs, memory, start)
                 label = np.clip(np.asarray(label, np.float32), -1.0, 1.0)
+                if mapper is not None:
+                    image, maps = mapper.push(obs["depth"][None], obs["state"][None], start, maps)
+                    images.append(image[0])
                 act = label
                 if learner is not None and rng.random() >= beta:
                     act, lstate = learner.predict(obs, lstate, start, deterministic=True)
@@ -137,6 +154,7 @@ def collect(
                     np.stack(state).astype(np.float32),
                     np.stack(action),
                     np.full(steps, seed, np.int64),
+                    np.stack(images) if mapper is not None else None,
                 )
             )
             stats.append({"seed": seed, "steps": steps, "success": float(info.get("is_success", False))})
@@ -149,8 +167,9 @@ def collect_parallel(
     cfg: ImitateConfig, seeds: list[int], beta: float, learner_path: str | None, workers: int
 ) -> tuple[Dataset, list[dict[str, float]]]:
     parts = map_seed_chunks(
-        collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed
-    )
+        collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed,
+        cfg.policy.memory_map,
+    )  # fmt: skip
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
 
@@ -166,10 +185,13 @@ def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, devi
             m = data.state.shape[1]
             state = norm.normalize_obs({"state": state.reshape(-1, m)})["state"].reshape(len(idx), k, m)
             state = (state * valid[..., None]).reshape(len(idx), k * m)
-    return {
+    out = {
         "depth": torch.as_tensor(depth, device=device),
         "state": torch.as_tensor(np.asarray(state, np.float32), device=device),
     }
+    if data.map is not None:
+        out[MAP_KEY] = torch.as_tensor(data.map[idx], device=device)
+    return out
 
 
 def bc_fit(
@@ -234,7 +256,8 @@ def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset,
 
 
 class _SpacesOnly(VecEnvWrapper):
-    """Gives a model built for imitation the stacked observation space; imitation never steps it."""
+    """Gives a model built for imitation its observation space (stacked, with a memory map); imitation never
+    steps it."""
 
     def reset(self) -> Any:
         raise RuntimeError("_SpacesOnly only carries spaces for building a model")
@@ -272,10 +295,11 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     norm = VecNormalize(
         DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], norm_reward=True, training=False
     )
-    k = cfg.policy.frame_stack
-    model = build_model(
-        train_config_of(cfg), norm if k == 1 else _SpacesOnly(norm, stacked_space(norm.observation_space, k))
-    )
+    k, memory_map = cfg.policy.frame_stack, cfg.policy.memory_map
+    space = stacked_space(norm.observation_space, k)
+    if memory_map:
+        space = with_map(space, memory_map)
+    model = build_model(train_config_of(cfg), norm if space == norm.observation_space else _SpacesOnly(norm, space))
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
     val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)
@@ -284,6 +308,11 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     if cfg.dataset is not None:
         data = Dataset.load(cfg.dataset)
         stats: list[dict[str, float]] = []
+        if (data.map is not None) != bool(memory_map) or (memory_map and data.map.shape[-1] != memory_map):
+            raise ValueError(
+                f"dataset {cfg.dataset}: memory images {None if data.map is None else data.map.shape[1:]} do not fit "
+                f"policy.memory_map {memory_map}"
+            )
     else:
         data, stats = collect_parallel(cfg, list(range(base, base + cfg.expert_episodes)), 1.0, None, workers)
     data.save(out / "dataset_round0.npz")

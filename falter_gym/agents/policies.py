@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import pickle
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -16,6 +17,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecNormalize
 
+from falter_gym.agents.memory import MAP_KEY, MemoryMapper
 from falter_gym.agents.stacking import FrameStack, stack_factor
 
 ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
@@ -114,15 +116,33 @@ def detect_algo(path: str | Path) -> str:
     return _POLICY_MODULES[module]
 
 
+@dataclass
+class PolicyCarry:
+    """The recurrent ``state`` that :meth:`SB3Policy.predict` returns for a policy with a frame stack or
+    a memory map: the stack of the last observations and the per-env obstacle memories."""
+
+    stack: FrameStack | None = None
+    memories: list[Any] | None = None
+
+
 class SB3Policy:
-    """An SB3 model plus the ``VecNormalize`` statistics of its ``state`` key, applied before ``predict``."""
+    """An SB3 model plus the ``VecNormalize`` statistics of its ``state`` key, applied before ``predict``;
+    with ``frame_stack`` > 1 it stacks observations, with a ``mapper`` it adds the memory image
+    (:mod:`falter_gym.agents.memory`), both kept in the recurrent state (:class:`PolicyCarry`)."""
 
     def __init__(
-        self, model: BaseAlgorithm, normalizer: VecNormalize | None, path: Path | None = None, frame_stack: int = 1
+        self,
+        model: BaseAlgorithm,
+        normalizer: VecNormalize | None,
+        path: Path | None = None,
+        frame_stack: int = 1,
+        mapper: MemoryMapper | None = None,
     ) -> None:
         self.model, self.normalizer, self.path = model, normalizer, path
         self.frame_stack = frame_stack
         """Observations the model sees at once (:mod:`falter_gym.agents.stacking`); kept in ``state``."""
+        self.mapper = mapper
+        """A :class:`falter_gym.agents.memory.MemoryMapper` when the model reads a memory image, else None."""
 
     @classmethod
     def load(cls, path: str | Path, env: gym.Env | None = None) -> SB3Policy:
@@ -135,20 +155,29 @@ class SB3Policy:
             raise ModelFileError(
                 f"{path}: SB3 could not load it as {algo.upper()} ({type(err).__name__}: {err})"
             ) from err
-        k = 1
+        k, mapper = 1, None
         if env is not None:
             if model.action_space != env.action_space:
                 raise ModelFileError(
                     f"{path}: the model's action_space {model.action_space} does not match the env's {env.action_space}"
                 )
-            found = stack_factor(model.observation_space, env.observation_space)
+            space = model.observation_space
+            if isinstance(space, gym.spaces.Dict) and MAP_KEY in space.spaces:
+                mapper = MemoryMapper.from_env(env, int(space[MAP_KEY].shape[-1]))
+                if space[MAP_KEY] != mapper.space():
+                    raise ModelFileError(
+                        f"{path}: the model's memory map {space[MAP_KEY]} does not fit the expert's memory "
+                        f"({mapper.space()})"
+                    )
+                space = gym.spaces.Dict({key: v for key, v in space.spaces.items() if key != MAP_KEY})
+            found = stack_factor(space, env.observation_space)
             if found is None:
                 raise ModelFileError(
                     f"{path}: the model's observation_space {model.observation_space} does not match the env's "
-                    f"{env.observation_space} (nor k stacked copies of it)"
+                    f"{env.observation_space} (nor k stacked copies of it, nor it plus a memory map)"
                 )
             k = found
-        return cls(model, load_normalizer(vecnormalize_path(path)), path, k)
+        return cls(model, load_normalizer(vecnormalize_path(path)), path, k, mapper)
 
     def predict(
         self,
@@ -158,21 +187,29 @@ class SB3Policy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         obs = self.normalizer.normalize_obs(observation) if self.normalizer is not None else observation
-        if self.frame_stack == 1:
+        if self.frame_stack == 1 and self.mapper is None:
             return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
         single = np.ndim(obs["state"]) == 1
         depth, vec = (obs["depth"][None], obs["state"][None]) if single else (obs["depth"], obs["state"])
-        if isinstance(state, FrameStack):
-            stack = state
-            start = np.zeros(len(vec), bool) if episode_start is None else episode_start
-        else:  # a new stack: every env starts an episode
-            stack = FrameStack(self.frame_stack, len(vec), depth.shape[1:], vec.shape[1])
+        if isinstance(state, PolicyCarry):
+            carry = state
+            start = np.zeros(len(vec), bool) if episode_start is None else np.asarray(episode_start, bool)
+        else:  # a new carry: every env starts an episode
+            carry = PolicyCarry()
+            if self.frame_stack > 1:
+                carry.stack = FrameStack(self.frame_stack, len(vec), depth.shape[1:], vec.shape[1])
             start = np.ones(len(vec), bool)
-        stacked = stack.push(depth, vec, start)
+        model_obs = carry.stack.push(depth, vec, start) if carry.stack is not None else {"depth": depth, "state": vec}
+        if self.mapper is not None:  # the memory is built from the raw (unnormalised) observation
+            raw = np.asarray(observation["state"])
+            raw_depth = np.asarray(observation["depth"])
+            if single:
+                raw, raw_depth = raw[None], raw_depth[None]
+            model_obs[MAP_KEY], carry.memories = self.mapper.push(raw_depth, raw, start, carry.memories)
         if single:
-            stacked = {key: v[0] for key, v in stacked.items()}
-        action, _ = self.model.predict(stacked, deterministic=deterministic)
-        return action, stack
+            model_obs = {key: v[0] for key, v in model_obs.items()}
+        action, _ = self.model.predict(model_obs, deterministic=deterministic)
+        return action, carry
 
 
 def load_policy(spec: str, env: gym.Env, seed: int = 0) -> Policy:

@@ -548,6 +548,30 @@ class FalterExpert:
             memory.yaw_rate = rate
         return memory.goal_odom - rotate_z(goal_y[:2], memory.yaw)
 
+    def observe(self, depth_u8: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> np.ndarray:
+        """Update ``memory``'s obstacle map (dead-reckoned pose, obstacle points, observed cells) from one
+        frame, without planning: what the mapping planner does first in every frame, for a policy that
+        wants the expert's memory but not its decisions (:mod:`falter_gym.agents.memory`). Returns the
+        copter's odometry position ``(2,)`` [m]."""
+        cam, k = self.camera, self.map_stride
+        raw = np.asarray(depth_u8).reshape(cam.height, cam.width)
+        return self._update_memory(depth_to_metres(raw[::k, ::k], cam.min_depth, cam.max_depth), state, memory)[0]
+
+    def _update_memory(
+        self, depth: np.ndarray, state: np.ndarray, memory: ExpertMemory
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Localise and map one frame (``depth`` clamped metres at the mapping resolution). Returns the
+        odometry position ``(2,)`` [m], the blob-filtered binary image and the obstacle points ``(N, 3)``
+        in the camera frame [m]."""
+        c, cam = self.cfg, self.camera
+        min_area = int(round(c.min_blob_area * depth.size))
+        binary = remove_small_blobs(binary_depth(depth, far_m=cam.max_depth, near_m=cam.min_depth), min_area)
+        height, roll, pitch = float(state[_HEIGHT]), float(state[_ROLL]), float(state[_PITCH])
+        p = self._localise(state, memory)
+        pts = self._map_points(depth, binary, p, height, memory, roll, pitch)
+        self._mark_seen(depth, p, height, memory, roll, pitch)
+        return p, binary, pts
+
     def _map_points(
         self,
         depth: np.ndarray,
@@ -620,13 +644,9 @@ class FalterExpert:
         """The mapping planner's frame; ``depth`` clamped metres at the mapping resolution (the camera's,
         sub-sampled by ``map_stride``)."""
         c, cam = self.cfg, self.camera
-        min_area = int(round(c.min_blob_area * depth.size))
-        binary = remove_small_blobs(binary_depth(depth, far_m=cam.max_depth, near_m=cam.min_depth), min_area)
         wp, goal, height = np.asarray(state[_WP], float), np.asarray(state[_GOAL], float), float(state[_HEIGHT])
         goal_dist = float(np.hypot(goal[0], goal[1]))
-        p = self._localise(state, memory)
-        pts = self._map_points(depth, binary, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
-        self._mark_seen(depth, p, height, memory, float(state[_ROLL]), float(state[_PITCH]))
+        p, binary, pts = self._update_memory(depth, state, memory)
         omap = memory.obstacles
         assert omap is not None
         if memory.stuck >= c.stuck_frames and len(memory.trail) > 1:

@@ -1,0 +1,155 @@
+"""An egocentric obstacle memory for learned policies: the expert's map, not its decisions.
+
+A memoryless policy sees one depth frame (57° wide, 0.9–3.0 m): an obstacle beside the copter, or one it
+flies under, is gone from view exactly when it matters. The FALTER expert keeps a 2.5D obstacle memory
+(:class:`falter_gym.planning.obstacle_map.ObstacleMap`) built from the same observations, by dead
+reckoning (eq. 8.1) and the known floor map. :class:`MemoryMapper` runs only that mapping step
+(:meth:`falter_gym.baselines.FalterExpert.observe`, no planning) and renders the memory around the copter
+as a ``uint8`` image the policy's CNN reads beside the depth frame, under the observation key ``map``:
+
+- shape ``(bands, size, size)``: one channel per height band of the expert's memory, lowest first
+  (default bands 0.7, 1.5, 2.3 m, each ±0.25 m); ``map_resolution`` (0.1 m) per pixel;
+- heading up: row 0 is ``size - behind`` cells ahead of the copter, the copter sits ``behind`` cells above
+  the bottom edge, in the middle column; left of the copter is left in the image;
+- values: :data:`OCCUPIED` (obstacle points mapped there, a wall of the floor map, or off the map),
+  :data:`UNSEEN` (never observed in that band), :data:`FREE` (observed, no obstacle).
+
+Like frame stacking (:mod:`falter_gym.agents.stacking`) it lives on the policy side: the env and its
+observation are unchanged, a policy keeps its memory in the recurrent ``state`` of ``predict``
+(:class:`falter_gym.agents.policies.SB3Policy`) and imitation records the rendered images with each step.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import cv2
+import numpy as np
+from gymnasium import spaces
+
+from falter_gym.baselines import FalterExpert
+from falter_gym.baselines.expert import ExpertMemory, load_expert_config
+from falter_gym.planning.obstacle_map import ObstacleMap
+
+#: Pixel values of the memory image.
+OCCUPIED, UNSEEN, FREE = 255, 96, 0
+#: The observation key of the memory image.
+MAP_KEY = "map"
+#: The smallest image side NatureCNN accepts (8x8/4, 4x4/2, 3x3/1 convolutions) [px].
+MIN_SIZE = 36
+#: The expert preset (configs/expert) whose memory (resolution, bands, hit threshold) the image shows.
+MAP_PRESET = "default"
+
+
+def behind_cells(size: int) -> int:
+    """Cells of the image behind the copter: a quarter of the side (the camera looks forward)."""
+    return size // 4
+
+
+def map_space(bands: int, size: int) -> spaces.Box:
+    """The observation space of the memory image."""
+    return spaces.Box(0, 255, (bands, size, size), np.uint8)
+
+
+def with_map(space: spaces.Dict, size: int) -> spaces.Dict:
+    """``space`` plus the memory image of side ``size`` [px] under :data:`MAP_KEY`."""
+    bands = len(load_expert_config(MAP_PRESET).band_centres)
+    return spaces.Dict({**space.spaces, MAP_KEY: map_space(bands, size)})
+
+
+def egocentric_image(
+    omap: ObstacleMap, position: np.ndarray, yaw: float, size: int, min_hits: int, band_order: list[int]
+) -> np.ndarray:
+    """The memory around the copter at odometry ``position`` (2,) [m], heading ``yaw`` [rad], as a
+    ``(len(band_order), size, size)`` uint8 image (layout in the module docstring; nearest cell per pixel).
+    ``min_hits``: points per cell before it counts as occupied (the expert's ``map_min_hits``)."""
+    res = omap.resolution
+    reach = int(math.ceil(math.hypot(size, size))) + 1  # every pixel's cell lies within this many cells
+    centre = omap.to_cell(np.asarray(position, float))
+    lo = centre - reach
+    r0, c0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+    r1, c1 = min(int(lo[0]) + 2 * reach + 1, omap.size), min(int(lo[1]) + 2 * reach + 1, omap.size)
+    if r1 <= r0 or c1 <= c0:
+        return np.full((len(band_order), size, size), OCCUPIED, np.uint8)
+    counts = omap.counts[band_order, r0:r1, c0:c1]
+    crop = np.full(counts.shape, UNSEEN, np.uint8)
+    if omap.seen is not None:
+        crop[omap.seen[band_order, r0:r1, c0:c1]] = FREE
+    occupied = counts >= min_hits
+    if omap.known is not None:
+        occupied |= omap.known[None, r0:r1, c0:c1]
+    crop[occupied] = OCCUPIED
+    # Destination pixel (row i, col j) -> body offset (forward, left) [cells] -> odometry cell -> crop pixel.
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    fwd0, left0 = size - behind_cells(size) - 0.5, size / 2.0 - 0.5
+    half = omap.size // 2
+    px, py = float(position[0]) / res + half - c0 - 0.5, float(position[1]) / res + half - r0 - 0.5
+    warp = np.array(
+        [
+            [sy, -cy, px + cy * fwd0 - sy * left0],
+            [-cy, -sy, py + sy * fwd0 + cy * left0],
+        ]
+    )
+    out = cv2.warpAffine(
+        np.ascontiguousarray(crop.transpose(1, 2, 0)),
+        warp,
+        (size, size),
+        flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP,
+        borderMode=cv2.BORDER_CONSTANT,
+        borderValue=(OCCUPIED,) * 4,
+    )
+    return out.reshape(size, size, -1).transpose(2, 0, 1).copy()
+
+
+class MemoryMapper:
+    """Renders, per env of a batch, the memory image of the episode so far.
+
+    ``expert`` supplies the mapping (its config's map resolution, bands and hit threshold) and the known
+    floor map of each env's current episode (:meth:`FalterExpert.from_env`)."""
+
+    def __init__(self, expert: FalterExpert, size: int) -> None:
+        if size < MIN_SIZE:
+            raise ValueError(f"memory map size {size}: allowed values: >= {MIN_SIZE} (NatureCNN's smallest input)")
+        if expert.cfg.planner != "mapping":
+            raise ValueError(f"memory map: the expert preset's planner is {expert.cfg.planner!r}; allowed: 'mapping'")
+        self.expert, self.size = expert, size
+        centres = expert.cfg.band_centres
+        self.band_order = sorted(range(len(centres)), key=lambda k: centres[k])
+
+    @classmethod
+    def from_env(cls, env: Any, size: int, preset: str = MAP_PRESET) -> MemoryMapper:
+        return cls(FalterExpert.from_env(env, preset), size)
+
+    @property
+    def bands(self) -> int:
+        return len(self.band_order)
+
+    def space(self) -> spaces.Box:
+        return map_space(self.bands, self.size)
+
+    def push(
+        self,
+        depth: np.ndarray,
+        state: np.ndarray,
+        episode_start: np.ndarray,
+        memories: list[ExpertMemory] | None,
+    ) -> tuple[np.ndarray, list[ExpertMemory]]:
+        """Map one observation per env (``depth (n, 1, H, W)`` uint8, ``state (n, S)`` unnormalised) into
+        ``memories`` (new ones where ``episode_start`` or when ``memories`` is None) and render them.
+        Returns the images ``(n, bands, size, size)`` and the memories."""
+        n = len(state)
+        start = np.asarray(episode_start, bool).reshape(-1)
+        if memories is None or len(memories) != n:
+            memories, start = [self.expert.new_memory(i) for i in range(n)], np.ones(n, bool)
+        out = np.empty((n, self.bands, self.size, self.size), np.uint8)
+        for i in range(n):
+            if start[i]:
+                memories[i] = self.expert.new_memory(i)
+            p = self.expert.observe(depth[i], state[i], memories[i])
+            omap = memories[i].obstacles
+            assert omap is not None
+            out[i] = egocentric_image(
+                omap, p, memories[i].yaw, self.size, self.expert.cfg.map_min_hits, self.band_order
+            )
+        return out, memories

@@ -1,0 +1,112 @@
+"""The egocentric memory image of memory-map policies (falter_gym.agents.memory): golden pixels on a
+hand-made map, the mapper's memory equals the expert's own, and imitation trains, saves and loads a
+memory-map policy that keeps its memory in predict's recurrent state."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from falter_gym.agents import evaluation
+from falter_gym.agents.config import ConfigError, EnvSpec
+from falter_gym.agents.imitate import Dataset, imitate
+from falter_gym.agents.memory import FREE, MAP_KEY, OCCUPIED, UNSEEN, MemoryMapper, behind_cells, egocentric_image
+from falter_gym.agents.policies import PolicyCarry, SB3Policy
+from falter_gym.agents.train import train
+from falter_gym.baselines import FalterExpert
+from falter_gym.planning.obstacle_map import ObstacleMap
+from tests.test_agents import HALL_ENV, SMALL_NET, imitate_cfg, train_cfg
+
+SIZE = 48
+
+
+def hand_map() -> ObstacleMap:
+    """Bands (1.5, 0.7, 2.3) m at 0.1 m; one obstacle cell 1.0 m east (band 1.5 m), one 0.5 m north
+    (band 0.7 m), the copter's cell (0.05, 0.05) observed free in band 1.5 m."""
+    m = ObstacleMap.empty(64.0, 0.1, (1.5, 0.7, 2.3), 0.25)
+    for band, xy in ((0, (1.05, 0.05)), (1, (0.05, 0.55))):
+        r, c = m.to_cell(np.array(xy))
+        m.counts[band, r, c] = 2
+    r, c = m.to_cell(np.array([0.05, 0.05]))
+    m.seen[0, r, c] = True
+    return m
+
+
+def test_egocentric_image_golden_pixels_heading_up_left_is_left() -> None:
+    """Channels lowest band first (0.7, 1.5, 2.3 m); the copter at row size - behind - 0.5, column
+    size/2 - 0.5 (pixel centres); heading up, left on the left; 0.1 m per pixel. Hand-computed:
+    yaw 0: 1.0 m ahead -> 9.5 rows above the copter (row 26), column 24; 0.5 m left -> row 36, column 19.
+    yaw 90 deg (facing north): the east cell is 1.0 m to the right (row 36, column 33), the north one
+    0.5 m ahead (row 31, column 23)."""
+    m = hand_map()
+    p = np.array([0.05, 0.05])
+    assert behind_cells(SIZE) == 12
+    img = egocentric_image(m, p, 0.0, SIZE, 2, [1, 0, 2])
+    assert img.shape == (3, SIZE, SIZE) and img.dtype == np.uint8
+    assert np.argwhere(img[1] == OCCUPIED).tolist() == [[26, 24]]
+    assert np.argwhere(img[0] == OCCUPIED).tolist() == [[36, 19]]
+    assert not (img[2] == OCCUPIED).any() and (img[2] == UNSEEN).all()
+    assert (img[1] == FREE).sum() == 1 and img[1, 36, 24] == FREE  # the observed own cell
+    img = egocentric_image(m, p, math.pi / 2, SIZE, 2, [1, 0, 2])
+    assert np.argwhere(img[1] == OCCUPIED).tolist() == [[36, 33]]
+    assert np.argwhere(img[0] == OCCUPIED).tolist() == [[31, 23]]
+    # One hit is below the threshold; the map's edge counts as occupied.
+    assert not (egocentric_image(m, p, 0.0, SIZE, 3, [1, 0, 2]) == OCCUPIED).any()
+    edge = egocentric_image(m, np.array([31.95, 0.05]), 0.0, SIZE, 2, [1, 0, 2])
+    assert (edge[:, :, 24] == OCCUPIED)[:, :10].all() and (edge[:, 36, 24] != OCCUPIED).all()
+
+
+def test_mapper_memory_equals_the_experts_own_and_walls_show_as_occupied() -> None:
+    """Flown by the expert, the mapper's memory (observe only) holds exactly the expert's obstacle counts
+    while the expert plans with its mapping planner; the known floor map's walls are occupied pixels."""
+    env = evaluation.make_env(EnvSpec(id="falter_gym/Rooms-v0"))
+    expert = FalterExpert.from_env(env)
+    mapper = MemoryMapper.from_env(env, SIZE)
+    obs, _ = env.reset(seed=1_000_000)
+    state, maps, start = None, None, np.array([True])
+    for _ in range(60):
+        action, state = expert.predict(obs, state, start)
+        image, maps = mapper.push(obs["depth"][None], obs["state"][None], start, maps)
+        start = np.array([False])
+        obs, *_ = env.step(action)
+    env.close()
+    mine, theirs = maps[0].obstacles, state[0].obstacles
+    assert mine.counts.sum() > 0 and np.array_equal(mine.counts, theirs.counts)
+    assert np.array_equal(mine.known, theirs.known) and mine.known.any()
+    assert image.shape == (1, 3, SIZE, SIZE) and (image == OCCUPIED).any() and (image == FREE).any()
+    with pytest.raises(ValueError, match="allowed values: >= 36"):
+        MemoryMapper(expert, 20)
+
+
+def test_memory_map_imitation_trains_loads_and_keeps_its_memory(tmp_path: Path) -> None:
+    """BC of a memory-map policy: the dataset records (N, 3, 48, 48) images, the held-out action error
+    falls, SB3Policy.load builds the mapper from the model's space and keeps the memories in the
+    recurrent state (new at episode starts), evaluation runs, and PPO refuses memory_map with a clear error."""
+    path = imitate(imitate_cfg(tmp_path, name="bcmap", policy={**SMALL_NET, "memory_map": SIZE}))
+    log = json.loads(path.with_name("imitation_log.json").read_text())
+    assert log[0]["val_error"] < 0.5 * log[0]["untrained_val_error"]
+    data = Dataset.load(path.with_name("dataset.npz"))
+    assert data.map is not None and data.map.shape == (len(data), 3, SIZE, SIZE)
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    policy = SB3Policy.load(path, env)
+    assert policy.mapper is not None and policy.model.observation_space[MAP_KEY].shape == (3, SIZE, SIZE)
+    obs, _ = env.reset(seed=1_000_000)
+    action, carry = policy.predict(obs, None, np.array([True]))
+    assert isinstance(carry, PolicyCarry) and carry.stack is None and len(carry.memories) == 1
+    first = carry.memories[0]
+    for _ in range(5):
+        obs, *_ = env.step(action)
+        action, carry = policy.predict(obs, carry, np.array([False]))
+    assert carry.memories[0] is first and first.obstacles.seen.sum() > 0
+    _, carry = policy.predict(obs, carry, np.array([True]))
+    assert carry.memories[0] is not first
+    assert evaluation.evaluate(str(path), EnvSpec(**HALL_ENV), [1_000_000])[0].steps > 0
+    env.close()
+    with pytest.raises(ConfigError, match="memory_map"):
+        train(train_cfg(tmp_path, name="ppomap", policy={**SMALL_NET, "memory_map": SIZE}))
+    with pytest.raises(ValueError, match="memory_map"):
+        imitate_cfg(tmp_path, name="bad", policy={**SMALL_NET, "memory_map": 20})
