@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from falter_gym.agents import evaluation
-from falter_gym.agents.config import ConfigError, EnvSpec
+from falter_gym.agents.config import EnvSpec
 from falter_gym.agents.imitate import Dataset, imitate
 from falter_gym.agents.memory import FREE, MAP_KEY, OCCUPIED, UNSEEN, MemoryMapper, behind_cells, egocentric_image
 from falter_gym.agents.policies import PolicyCarry, SB3Policy
@@ -85,7 +85,8 @@ def test_mapper_memory_equals_the_experts_own_and_walls_show_as_occupied() -> No
 def test_memory_map_imitation_trains_loads_and_keeps_its_memory(tmp_path: Path) -> None:
     """BC of a memory-map policy: the dataset records (N, 3, 48, 48) images, the held-out action error
     falls, SB3Policy.load builds the mapper from the model's space and keeps the memories in the
-    recurrent state (new at episode starts), evaluation runs, and PPO refuses memory_map with a clear error."""
+    recurrent state (new at episode starts), evaluation runs, PPO fine-tunes it, and a too small image is
+    refused with a clear error."""
     path = imitate(imitate_cfg(tmp_path, name="bcmap", policy={**SMALL_NET, "memory_map": SIZE}))
     log = json.loads(path.with_name("imitation_log.json").read_text())
     assert log[0]["val_error"] < 0.5 * log[0]["untrained_val_error"]
@@ -105,8 +106,9 @@ def test_memory_map_imitation_trains_loads_and_keeps_its_memory(tmp_path: Path) 
     _, carry = policy.predict(obs, carry, np.array([True]))
     assert carry.memories[0] is not first
     assert evaluation.evaluate(str(path), EnvSpec(**HALL_ENV), [1_000_000])[0].steps > 0
+    # PPO fine-tunes it on envs whose observation carries the same image (MemoryMapObservation).
+    tuned = train(train_cfg(tmp_path, name="ppomap", policy={**SMALL_NET, "memory_map": SIZE}, init_from=str(path)))
+    assert SB3Policy.load(tuned, env).mapper is not None
     env.close()
-    with pytest.raises(ConfigError, match="memory_map"):
-        train(train_cfg(tmp_path, name="ppomap", policy={**SMALL_NET, "memory_map": SIZE}))
     with pytest.raises(ValueError, match="memory_map"):
         imitate_cfg(tmp_path, name="bad", policy={**SMALL_NET, "memory_map": 20})

@@ -56,7 +56,7 @@ class PolicyNet:
     memory_map: int = param(
         0,
         "side [px] of the egocentric obstacle-memory image the policy reads beside the depth frame "
-        "(falter_gym.agents.memory; 0: none, else >= 36); for falter imitate only",
+        "(falter_gym.agents.memory; 0: none, else >= 36)",
         low=0,
         high=256,
     )

@@ -10,6 +10,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec
+from falter_gym.agents.memory import MemoryMapObservation
 from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
 
 
@@ -54,7 +55,7 @@ def make_env(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
     )
 
 
-def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None) -> Any:
+def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None, memory_map: int) -> Any:
     def init() -> gym.Env:
         # The "module:id" form imports falter_gym (and so registers its envs) inside subprocess workers.
         env = gym.make(
@@ -63,17 +64,26 @@ def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | No
             config=spec.config,
             **dict(spec.overrides),
         )
+        if memory_map:
+            env = MemoryMapObservation(env, memory_map)
         return SplitSeeds(Monitor(env), split, first, stride, cycle)
 
     return init
 
 
 def make_vec_env(
-    spec: EnvSpec, n_envs: int, split: str, first: int, vec_env: str = "dummy", cycle: int | None = None
+    spec: EnvSpec,
+    n_envs: int,
+    split: str,
+    first: int,
+    vec_env: str = "dummy",
+    cycle: int | None = None,
+    memory_map: int = 0,
 ) -> VecEnv:
     """``n_envs`` Monitor-wrapped envs; env ``i`` resets through seeds ``first + i, first + i + n_envs, ...``
-    of ``split``."""
-    fns = [_factory(spec, split, first + i, n_envs, cycle) for i in range(n_envs)]
+    of ``split``. With ``memory_map`` > 0 each observation carries the memory image of that side [px]
+    (:class:`falter_gym.agents.memory.MemoryMapObservation`)."""
+    fns = [_factory(spec, split, first + i, n_envs, cycle, memory_map) for i in range(n_envs)]
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env {vec_env!r}: allowed values: {', '.join(VEC_ENVS)}")
     if vec_env == "subproc" and n_envs > 1:

@@ -17,6 +17,8 @@ as a ``uint8`` image the policy's CNN reads beside the depth frame, under the ob
 Like frame stacking (:mod:`falter_gym.agents.stacking`) it lives on the policy side: the env and its
 observation are unchanged, a policy keeps its memory in the recurrent ``state`` of ``predict``
 (:class:`falter_gym.agents.policies.SB3Policy`) and imitation records the rendered images with each step.
+For RL training, :class:`MemoryMapObservation` adds the same image to an env's observation (the same
+mapper, so a model sees the same input in training and in evaluation).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import math
 from typing import Any
 
 import cv2
+import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
@@ -153,3 +156,28 @@ class MemoryMapper:
                 omap, p, memories[i].yaw, self.size, self.expert.cfg.map_min_hits, self.band_order
             )
         return out, memories
+
+
+class MemoryMapObservation(gym.Wrapper):
+    """Adds the memory image (side ``size`` [px]) to a falter_gym env's observation under :data:`MAP_KEY`;
+    for RL training of memory-map policies (``falter train`` with ``policy.memory_map``)."""
+
+    def __init__(self, env: gym.Env, size: int) -> None:
+        super().__init__(env)
+        self.mapper = MemoryMapper.from_env(env, size)
+        self.observation_space = with_map(env.observation_space, size)
+        self._memories: list[ExpertMemory] | None = None
+
+    def _add(self, obs: dict[str, np.ndarray], start: bool) -> dict[str, np.ndarray]:
+        image, self._memories = self.mapper.push(
+            obs["depth"][None], obs["state"][None], np.array([start]), self._memories
+        )
+        return {**obs, MAP_KEY: image[0]}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        return self._add(obs, True), info
+
+    def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._add(obs, False), float(reward), terminated, truncated, info

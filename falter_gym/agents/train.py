@@ -159,8 +159,6 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     latest checkpoint up to ``total_timesteps``."""
     if cfg.policy.frame_stack > 1:
         raise ConfigError("policy.frame_stack > 1 is supported by falter imitate only (allowed here: 1)")
-    if cfg.policy.memory_map:
-        raise ConfigError("policy.memory_map > 0 is supported by falter imitate only (allowed here: 0)")
     out = run_folder(cfg)
     checkpoint = latest_checkpoint(out / "checkpoints") if resume else None
     if resume and checkpoint is None:
@@ -173,8 +171,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     summary_path = out / "train_summary.json"
     previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
 
-    venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env)
-    eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes)
+    mm = cfg.policy.memory_map
+    venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env, memory_map=mm)
+    eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes, memory_map=mm)
     eval_env = _wrap_normalizer(cfg, eval_env, training=False)
     if checkpoint is not None:
         stats = vecnormalize_path(checkpoint)
