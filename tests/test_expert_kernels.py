@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from falter_gym.baselines.kernels import mark_ray_stretches, mark_ray_stretches_reference
+from falter_gym.planning.obstacle_map import ObstacleMap
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -37,15 +38,29 @@ def test_a_level_ray_marks_the_cells_it_crosses() -> None:
     assert seen.sum() == 5
 
 
-def test_compiled_point_counts_equal_obstacle_map_add_points() -> None:
-    from falter_gym.baselines.kernels import count_points
-    from falter_gym.planning.obstacle_map import ObstacleMap
+@pytest.mark.parametrize("yaw", [0.0, 0.7, -2.9])
+def test_compiled_body_point_counts_equal_the_reference(yaw: float) -> None:
+    """Placing and counting yaw-frame points in one compiled loop gives ObstacleMap.add_points' counts of
+    the same points placed with numpy (floor and ceiling points left out, some off the map)."""
+    from falter_gym.baselines.kernels import count_body_points, count_body_points_reference
 
     rng = np.random.default_rng(4)
-    pts = np.column_stack([rng.uniform(-2.5, 2.5, (3000, 2)), rng.uniform(0.0, 3.0, 3000)])  # some off the map
-    pts[:50] = pts[50:100]  # repeated points: several hits per cell
+    body = np.column_stack([rng.uniform(-2.5, 2.5, (3000, 2)), rng.uniform(-1.5, 1.5, 3000)])
+    body[:50] = body[50:100]  # repeated points: several hits per cell
     fast, slow = (ObstacleMap.empty(4.0, 0.1, (1.5, 0.7, 2.3), 0.25) for _ in range(2))
-    count_points(fast, pts)
-    slow.add_points(pts)
+    origin = np.array([0.33, -0.41])
+    count_body_points(fast, body, origin, yaw, 1.4, 0.15, 2.85)
+    count_body_points_reference(slow, body, origin, yaw, 1.4, 0.15, 2.85)
     assert slow.counts.max() >= 2 and slow.counts.sum() > 500
     np.testing.assert_array_equal(fast.counts, slow.counts)
+
+
+def test_one_point_to_cell_equals_the_batch_conversion() -> None:
+    """The single-point fast path of ObstacleMap.to_cell gives the batch path's cells, cell edges included."""
+    omap = ObstacleMap.empty(64.0, 0.1, (1.5,), 0.25)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-40.0, 40.0, (5000, 2))
+    pts[:500] = np.round(pts[:500], 1)  # on cell edges (as far as 0.1 is representable)
+    pts[500:600] = -pts[:100]
+    assert np.array_equal(omap.to_cell(pts), np.stack([omap.to_cell(q) for q in pts]))
+    assert omap.to_cell(np.array([0.0, -0.05])).tolist() == [319, 320]

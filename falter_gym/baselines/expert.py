@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import count_points, mark_ray_stretches
+from falter_gym.baselines.kernels import count_body_points, mark_ray_stretches
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -590,11 +590,8 @@ class FalterExpert:
             return pts
         off = np.asarray(cam.camera_offset, float)
         body = (pts + off) @ _tilt(roll, pitch).T
-        xy = p + rotate_z(body[:, :2], memory.yaw)
-        z = height + body[:, 2]
-        keep = (z > 0.15) & (z < cam.ceiling - 0.15)
         assert memory.obstacles is not None
-        count_points(memory.obstacles, np.column_stack([xy[keep], z[keep]]))
+        count_body_points(memory.obstacles, body, p, memory.yaw, height, 0.15, cam.ceiling - 0.15)
         return pts
 
     def _mark_seen(

@@ -1,6 +1,8 @@
 """Compiled inner loops of the expert's mapping planner, each beside its numpy reference.
 
-``count_points`` is :meth:`ObstacleMap.add_points` (the reference) as one loop over points and bands.
+``count_body_points`` places obstacle points (yaw rotation, height window) and counts them into their
+cells and bands (:meth:`ObstacleMap.add_points`) in one loop, with the same floating-point operations as
+its reference :func:`count_body_points_reference`.
 
 The expert marks, every frame, the floor cells that each sub-sampled camera ray looked through in each
 height band (tens of thousands of sample points). The numpy reference builds every sample point; the
@@ -16,7 +18,7 @@ import numpy as np
 
 from falter_gym.jit import HAVE_NUMBA
 from falter_gym.jit import jit as _jit
-from falter_gym.planning.obstacle_map import ObstacleMap
+from falter_gym.planning.obstacle_map import ObstacleMap, rotate_z
 
 
 def mark_ray_stretches_reference(
@@ -115,30 +117,56 @@ def mark_ray_stretches(
     )
 
 
+def count_body_points_reference(
+    omap: ObstacleMap, body: np.ndarray, origin: np.ndarray, yaw: float, height: float, z_lo: float, z_hi: float
+) -> None:
+    """Count ``(N, 3)`` obstacle points in the (tilt-corrected) yaw frame [m], relative to the copter at
+    odometry ``origin`` (2,) [m] and ``height`` [m], heading ``yaw`` [rad], into ``omap``; points whose
+    height is not strictly between ``z_lo`` and ``z_hi`` [m] (floor, ceiling) are left out."""
+    xy = np.asarray(origin, float) + rotate_z(body[:, :2], yaw)
+    z = height + body[:, 2]
+    keep = (z > z_lo) & (z < z_hi)
+    omap.add_points(np.column_stack([xy[keep], z[keep]]))
+
+
 @_jit
-def _nb_count(counts, rows, cols, z, centres, half):  # type: ignore[no-untyped-def]
+def _nb_count_body(counts, body, ox, oy, c, s, height, z_lo, z_hi, resolution, centres, band_half):  # type: ignore[no-untyped-def]
     n = counts.shape[1]
-    for i in range(rows.shape[0]):
-        r, c = rows[i], cols[i]
-        if r < 0 or c < 0 or r >= n or c >= n:
+    half = n // 2
+    for i in range(body.shape[0]):
+        z = height + body[i, 2]
+        if not (z > z_lo and z < z_hi):
+            continue
+        x, y = body[i, 0], body[i, 1]
+        wx = ox + (c * x - s * y)
+        wy = oy + (s * x + c * y)
+        r = int(np.floor(wy / resolution)) + half
+        col = int(np.floor(wx / resolution)) + half
+        if r < 0 or col < 0 or r >= n or col >= n:
             continue
         for k in range(centres.shape[0]):
-            if abs(z[i] - centres[k]) <= half:
-                counts[k, r, c] += 1
+            if abs(z - centres[k]) <= band_half:
+                counts[k, r, col] += 1
 
 
-def count_points(omap: ObstacleMap, points: np.ndarray) -> None:
-    """Exactly :meth:`falter_gym.planning.obstacle_map.ObstacleMap.add_points` (the same counts), compiled."""
-    if not HAVE_NUMBA or len(points) == 0:  # pragma: no cover - numba is a dependency
-        omap.add_points(points)
+def count_body_points(
+    omap: ObstacleMap, body: np.ndarray, origin: np.ndarray, yaw: float, height: float, z_lo: float, z_hi: float
+) -> None:
+    """Exactly :func:`count_body_points_reference` (the same counts), compiled."""
+    if not HAVE_NUMBA or len(body) == 0:  # pragma: no cover - numba is a dependency
+        count_body_points_reference(omap, body, origin, yaw, height, z_lo, z_hi)
         return
-    pts = np.asarray(points, float)
-    rc = omap.to_cell(pts[:, :2])
-    _nb_count(
+    _nb_count_body(
         omap.counts,
-        np.ascontiguousarray(rc[:, 0]),
-        np.ascontiguousarray(rc[:, 1]),
-        np.ascontiguousarray(pts[:, 2]),
+        np.ascontiguousarray(body, dtype=float),
+        float(origin[0]),
+        float(origin[1]),
+        math.cos(yaw),
+        math.sin(yaw),
+        float(height),
+        float(z_lo),
+        float(z_hi),
+        float(omap.resolution),
         np.asarray(omap.band_centres, float),
         float(omap.band_half),
     )

@@ -66,8 +66,11 @@ class ObstacleMap:
     def to_cell(self, xy: np.ndarray) -> np.ndarray:
         """``(..., 2)`` odometry points [m] -> ``(..., 2)`` integer ``(row, col)`` cells (row ~ y)."""
         half = self.size // 2
-        rc = np.floor(np.asarray(xy, float)[..., ::-1] / self.resolution).astype(np.int64) + half
-        return rc
+        a = np.asarray(xy, float)
+        if a.shape == (2,):  # one point (the planner's most frequent call): the same floor, in Python floats
+            res = self.resolution
+            return np.array((math.floor(a[1] / res) + half, math.floor(a[0] / res) + half), np.int64)
+        return np.floor(a[..., ::-1] / self.resolution).astype(np.int64) + half
 
     def to_xy(self, rc: np.ndarray) -> np.ndarray:
         """``(..., 2)`` cells -> ``(..., 2)`` odometry points [m] at cell centres."""
