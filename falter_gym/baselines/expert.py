@@ -300,6 +300,14 @@ class FalterExpert:
         # The mapping planner works on at most ~64 beams across (the thesis's 3072-beam sensor, ch. 7.1).
         self.map_stride = max(1, camera.width // 64)
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
+        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        rr = np.linspace(0.0, camera.copter_width / 2.0 + self.cfg.map_margin, 4)
+        self._own_disc = np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
+        """``(64, 2)`` offsets [m] of the copter's own disc (its half width plus ``map_margin``) on 4 rings."""
+        # Observed-cell marking: every second mapping ray, sampled every map cell up to the camera's range.
+        self._seen_rays = self.map_rays[::2, ::2].reshape(-1, 3)
+        self._seen_steps = np.arange(0.0, camera.max_depth + 1e-9, self.cfg.map_resolution)
+        self._band_column = np.asarray(self.cfg.band_centres, float)[:, None]
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, ...]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -611,14 +619,14 @@ class FalterExpert:
         omap = memory.obstacles
         assert omap is not None
         tilt = _tilt(roll, pitch)
-        rays = self.map_rays[::2, ::2].reshape(-1, 3) @ tilt.T
+        rays = self._seen_rays @ tilt.T
         reach = depth[::2, ::2].reshape(-1)
         cam_body = tilt @ np.asarray(cam.camera_offset, float)
         hc = height + cam_body[2]
-        steps = np.arange(0.0, cam.max_depth + 1e-9, c.map_resolution)
+        steps = self._seen_steps
         off = cam_body[:2]
         # All bands at once: band k's stretch of each ray is where its height lies in [lo_k, hi_k].
-        centres = np.asarray(c.band_centres, float)[:, None]
+        centres = self._band_column
         lo, hi = centres - c.band_half - hc, centres + c.band_half - hc  # (bands, 1)
         s = rays[None, :, 2]
         flat = np.abs(s) < 1e-9
@@ -630,9 +638,7 @@ class FalterExpert:
         t_lo, t_hi = np.maximum(t_lo, 0.0), np.minimum(t_hi, reach[None, :] - c.map_resolution)
         assert omap.seen is not None
         mark_ray_stretches(omap.seen, p, off, rays[:, :2], t_lo, t_hi, steps, memory.yaw, omap.resolution)
-        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
-        rr = np.linspace(0.0, cam.copter_width / 2.0 + c.map_margin, 4)
-        disc = p + np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
+        disc = p + self._own_disc
         for k, zc in enumerate(c.band_centres):  # only the bands the copter's body sweeps at this height
             if abs(zc - height) <= c.band_half:
                 omap.mark_seen(disc, k)
