@@ -251,6 +251,19 @@ class _FrameCache:
     goals: dict[tuple[int, tuple[int, ...], tuple[int, ...]], tuple[int, int] | None] = field(default_factory=dict)
     walls: np.ndarray | None = None
     """The window's known walls, grown by one cell (:meth:`FalterExpert._known_window`)."""
+    windows: dict[tuple[int, int, bool], tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def window(
+        self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, min_hits: int, unseen_blocks: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`ObstacleMap.window` around the frame's position ``p`` (the same in every call of one
+        frame), computed once per band and kind (read-only result)."""
+        key = (band, min_hits, unseen_blocks)
+        hit = self.windows.get(key)
+        if hit is None:
+            hit = self.windows[key] = omap.window(band, p, half, min_hits, unseen_blocks)
+            hit[0].flags.writeable = False
+        return hit
 
     def inflated(self, band: int, occ: np.ndarray, radius: float, hidden: np.ndarray | None = None) -> np.ndarray:
         """``occ`` grown by ``radius`` [cells], plus the ``hidden`` cells when given (read-only result)."""
@@ -798,7 +811,7 @@ class FalterExpert:
         unobserved: the least such distance over those bands (0 when there is none)."""
         c, cam = self.cfg, self.camera
         others = range(1, len(c.band_centres))
-        occ0, lo = omap.window(0, p, half, c.map_min_hits)
+        occ0, lo = frame.window(omap, 0, p, half, c.map_min_hits)
         a = omap.to_cell(p) - lo
         b = np.clip(omap.to_cell(target) - lo, 0, occ0.shape[0] - 1)
         corridor = np.zeros(occ0.shape, np.uint8)
@@ -824,11 +837,11 @@ class FalterExpert:
         eye = height + cam.camera_offset[2]
         tan_half = math.tan(math.radians(cam.vfov_deg / 2.0))
         for k in others:
-            occk, _ = omap.window(k, p, half, c.map_min_hits)
+            occk, _ = frame.window(omap, k, p, half, c.map_min_hits)
             if (occk & first).any():
                 out[k] = False
                 continue
-            unseen_k, _ = omap.window(k, p, half, 10**6, unseen_blocks=True)
+            unseen_k, _ = frame.window(omap, k, p, half, 10**6, unseen_blocks=True)
             out[k] = not bool((unseen_k & first).any())  # the gap at that height has been observed
             if not out[k]:  # the band's edge nearest the camera's height is in view from this far
                 zc = c.band_centres[k]
@@ -878,10 +891,10 @@ class FalterExpert:
         way, and the current-frame tube check guards it; the copter's own disc is not in that cone (under a
         hanging obstacle the band above is unobserved there, and must stay blocked)."""
         c, cam = self.cfg, self.camera
-        occ, lo = omap.window(band, p, half, c.map_min_hits)
+        occ, lo = frame.window(omap, band, p, half, c.map_min_hits)
         if not c.known_space_only or omap.seen is None:
             return occ, lo, None
-        unseen, _ = omap.window(band, p, half, 10**6, unseen_blocks=True)
+        unseen, _ = frame.window(omap, band, p, half, 10**6, unseen_blocks=True)
         if frame.cone is None:  # the same for every band: the window's centre and the yaw are
             bearing, ring, _, _ = self._cone_geometry(occ.shape[0])
             rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
