@@ -6,6 +6,7 @@ Cells are unit squares: costs are in cells, multiply by the resolution [m/cell] 
 
 from __future__ import annotations
 
+import functools
 import heapq
 import math
 
@@ -35,11 +36,19 @@ def inflate(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
     occ = np.asarray(occupancy, dtype=bool)
     if radius_cells <= 0:
         return occ.copy()
+    cells = np.ascontiguousarray(occ).view(np.uint8)
+    grown = cv2.dilate(cells, _disc(float(radius_cells)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    return grown.view(bool)
+
+
+@functools.lru_cache(maxsize=64)
+def _disc(radius_cells: float) -> np.ndarray:
+    """The dilation kernel of :func:`inflate`: cells whose centre lies within ``radius_cells`` (read-only)."""
     r = math.floor(radius_cells)
     yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
     kernel = ((yy**2 + xx**2) <= radius_cells**2).astype(np.uint8)
-    grown = cv2.dilate(occ.astype(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    return grown.astype(bool)
+    kernel.flags.writeable = False
+    return kernel
 
 
 def astar(occupancy: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
