@@ -59,6 +59,9 @@ class ExpertConfig:
     band_centres: tuple[float, ...] = param((1.5, 0.7, 2.3), "flight heights planned for, nominal first [m]", low=0.2)
     band_half: float = param(0.25, "obstacle points within this height of a band block it [m]", low=0.05)
     map_min_hits: int = param(2, "points per cell before it counts as occupied", low=1)
+    map_skip_near: bool = param(
+        True, "leave pixels at the minimum depth whose ray meets a known wall before it out of the memory"
+    )
     map_window: float = param(3.5, "half side of the local planning window [m]", low=1.0)
     map_margin: float = param(0.15, "clearance beyond the guard radius in the map planner [m]", low=0.0)
     min_margin: float = param(
@@ -603,16 +606,37 @@ class FalterExpert:
         roll: float,
         pitch: float,
     ) -> np.ndarray:
-        """Add this frame's obstacle pixels to the memory; returns them in the camera frame ``(N, 3)``."""
+        """Add this frame's obstacle pixels to the memory; returns them in the camera frame ``(N, 3)``.
+
+        A pixel reading the sensor's minimum depth sees an obstacle nearer than that (DESIGN.md: clamped
+        to 0.9 m), so its point at 0.9 m lies behind the obstacle. With ``map_skip_near`` such a pixel is
+        not mapped when its ray meets a known wall (the floor map) before 0.9 m: the point would land
+        beyond the wall, in the door beside it. Near clutter is still mapped (its direction matters when
+        passing under or over it), and every pixel counts for the current frame's tube checks (the
+        returned points)."""
         cam = self.camera
         mask = binary > 0
         pts = self.map_rays[mask] * depth[mask][:, None]
         if len(pts) == 0:
             return pts
         off = np.asarray(cam.camera_offset, float)
-        body = (pts + off) @ _tilt(roll, pitch).T
-        assert memory.obstacles is not None
-        count_body_points(memory.obstacles, body, p, memory.yaw, height, 0.15, cam.ceiling - 0.15)
+        tilt = _tilt(roll, pitch)
+        body = (pts + off) @ tilt.T
+        omap = memory.obstacles
+        assert omap is not None
+        if self.cfg.map_skip_near and omap.known is not None:
+            near = np.flatnonzero(depth[mask] <= cam.min_depth + 1e-6)
+            if len(near):
+                # Samples along the ray up to the clamped point, closer than a map cell apart.
+                n_samples = int(math.ceil(cam.min_depth / (0.9 * omap.resolution)))
+                fractions = np.arange(1, n_samples + 1) / n_samples
+                ray = (pts[near, None, :] * fractions[None, :, None] + off) @ tilt.T  # (N, S, 3)
+                cells = omap.to_cell(p + rotate_z(ray[..., :2], memory.yaw))
+                cells = np.clip(cells, 0, omap.size - 1)
+                walls = omap.known[cells[..., 0], cells[..., 1]].any(axis=1)
+                if walls.any():
+                    body = np.delete(body, near[walls], axis=0)
+        count_body_points(omap, body, p, memory.yaw, height, 0.15, cam.ceiling - 0.15)
         return pts
 
     def _mark_seen(
