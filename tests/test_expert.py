@@ -257,3 +257,28 @@ def test_blind_climb_needs_distance_from_obstacles_mapped_above():
     _, _, hidden = expert._band_view(omap, 0, np.zeros(2), 35, 0.0, _FrameCache(), own_seen=True)
     assert hidden[own].all()
     env.close()
+
+
+@pytest.mark.parametrize("skip", [True, False])
+def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool):
+    """A known wall 0.6 m ahead fills the view: every pixel reads the 0.9 m minimum (the true depth is
+    unknown), so its point would land behind the wall. With map_skip_near nothing is mapped behind the wall;
+    without it the clamped points are. The same reading with no wall on the floor map (near clutter) is
+    mapped either way."""
+    from falter_gym.baselines.expert import KnownMap
+
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env, load_expert_config(map_skip_near=skip))
+    cam = expert.camera
+    depth = np.zeros((1, cam.height, cam.width), np.uint8)  # all at the minimum depth
+    state = np.zeros(15, np.float32)
+    state[3], state[10], state[12] = 5.0, 1.5, 1.0  # goal 5 m ahead, 1.5 m high, heading +x
+    wall = np.column_stack([np.full(61, 0.65), np.linspace(-3.0, 3.0, 61)])
+    for walls, mapped in ((wall, not skip), (wall + [20.0, 0.0], True)):
+        memory = ExpertMemory(known_map=KnownMap(walls, np.array([5.0, 0.0])))
+        assert np.allclose(expert.observe(depth, state, memory), 0.0, atol=1e-9)  # odometry = map frame here
+        omap = memory.obstacles
+        hits = np.argwhere(omap.counts.sum(axis=0) > 0)
+        behind = (omap.to_xy(hits)[:, 0] > 0.75).sum() if len(hits) else 0
+        assert (behind >= 8) == mapped and (behind == 0) == (not mapped)  # a 1 m wide row of cells at 0.9 m
+    env.close()
