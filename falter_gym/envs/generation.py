@@ -21,12 +21,12 @@ from falter_gym.envs.world import (
     World,
     dilate,
     dilate_box,
-    disc_kernel,
     fill_polygons,
     footprint_polygons,
     polygon_window,
     rasterize,
 )
+from falter_gym.planning.grid import disc_kernel
 
 WALL_COLOR = (0.86, 0.85, 0.80, 1.0)
 FLOOR_COLOR = (0.45, 0.45, 0.47, 1.0)

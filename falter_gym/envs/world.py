@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -18,6 +17,7 @@ import numpy as np
 from falter_gym.envs.gridsearch import astar, simplify_path
 from falter_gym.envs.primitives import Kind, Primitives
 from falter_gym.planning import path_length
+from falter_gym.planning.grid import inflate
 
 
 @dataclass
@@ -88,29 +88,8 @@ class FloorMap:
         return None if cells is None else path_length(cells) * self.resolution
 
 
-@lru_cache(maxsize=64)
-def disc_kernel(radius_cells: float) -> np.ndarray:
-    """The structuring element of :func:`falter_gym.planning.inflate` (cells whose centre lies within
-    ``radius_cells`` of the centre cell), cached: world generation inflates with a handful of radii."""
-    r = math.floor(radius_cells)
-    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
-    kernel = ((yy**2 + xx**2) <= radius_cells**2).astype(np.uint8)
-    kernel.setflags(write=False)
-    return kernel
-
-
-def dilate(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
-    """Exactly :func:`falter_gym.planning.inflate` (occupied cells grown by a disc), with a cached kernel."""
-    occ = np.asarray(occupancy, dtype=bool)
-    if radius_cells <= 0:
-        return occ.copy()
-    grown = cv2.dilate(
-        np.ascontiguousarray(occ).view(np.uint8),
-        disc_kernel(radius_cells),
-        borderType=cv2.BORDER_CONSTANT,
-        borderValue=0,
-    )
-    return grown.view(bool)
+#: Occupied cells grown by a disc of ``radius_cells`` [cells]: :func:`falter_gym.planning.inflate`.
+dilate = inflate
 
 
 def dilate_box(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:

@@ -37,13 +37,15 @@ def inflate(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
     if radius_cells <= 0:
         return occ.copy()
     cells = np.ascontiguousarray(occ).view(np.uint8)
-    grown = cv2.dilate(cells, _disc(float(radius_cells)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    grown = cv2.dilate(cells, disc_kernel(float(radius_cells)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
     return grown.view(bool)
 
 
 @functools.lru_cache(maxsize=64)
-def _disc(radius_cells: float) -> np.ndarray:
-    """The dilation kernel of :func:`inflate`: cells whose centre lies within ``radius_cells`` (read-only)."""
+def disc_kernel(radius_cells: float) -> np.ndarray:
+    """The structuring element of :func:`inflate` (``uint8``, read-only): the cells whose centre lies within
+    ``radius_cells`` [cells] of the centre cell; cached, as planners and world generation inflate with a
+    handful of radii."""
     r = math.floor(radius_cells)
     yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
     kernel = ((yy**2 + xx**2) <= radius_cells**2).astype(np.uint8)
