@@ -15,7 +15,7 @@ from falter_gym.envs.generation import (
     world_from_png,
     world_from_text,
 )
-from falter_gym.envs.primitives import Kind
+from falter_gym.envs.primitives import Kind, Primitives
 from falter_gym.envs.world import FloorMap
 from falter_gym.planning import astar
 
@@ -198,3 +198,36 @@ def test_dilate_box_is_exactly_dilate():
             grid[int(rng.integers(0, grid.shape[0])), int(rng.integers(0, grid.shape[1]))] = True
         radius = float(rng.uniform(0.0, 16.0))
         np.testing.assert_array_equal(dilate_box(grid, radius), dilate(grid, radius))
+
+
+def test_few_primitive_footprints_equal_the_vectorised_ones() -> None:
+    """footprint_polygons takes a Python-float path for a few primitives (world generation's candidates)
+    and numpy for many: the same fixed-point vertices either way, rotated boxes and cylinders included."""
+    from falter_gym.envs.world import _FEW, footprint_polygons
+
+    rng = np.random.default_rng(7)
+    many = Primitives()
+    for _ in range(300):
+        yaw = float(rng.choice([0.0, np.pi / 2, -np.pi / 4, rng.uniform(-3.2, 3.2)]))
+        centre = (float(rng.uniform(0.0, 30.0)), float(rng.uniform(0.0, 30.0)), 0.5)
+        many.add_box(centre, (float(rng.uniform(0.02, 3.0)), float(rng.uniform(0.02, 3.0)), 0.5), Kind.BOX, yaw=yaw)
+    for res, origin in ((0.1, (0.0, 0.0)), (0.05, (-1.3, 2.7)), (0.25, (0.0, 0.0))):
+        together = footprint_polygons(many, res, origin)
+        assert len(many.boxes) > _FEW and len(together) == 300
+        for i, poly in enumerate(together):
+            one = footprint_polygons(many, res, origin, box_mask=np.arange(300) == i)
+            assert len(one) == 1 and np.array_equal(one[0], poly)
+    cyls = Primitives()
+    for _ in range(200):
+        cyls.add_cylinder(
+            (float(rng.uniform(0.0, 30.0)), float(rng.uniform(0.0, 30.0)), 1.0),
+            float(rng.uniform(0.05, 1.0)),
+            1.0,
+            Kind.PILLAR,
+        )
+    mixed = Primitives()
+    mixed.extend(many)
+    mixed.extend(cyls)
+    vectorised = footprint_polygons(mixed, 0.1)[300:]  # > _FEW boxes: the numpy path for the cylinders too
+    few = footprint_polygons(cyls, 0.1)  # no boxes: the Python-float path
+    assert len(few) == 200 and all(np.array_equal(a, b) for a, b in zip(few, vectorised))
