@@ -71,7 +71,15 @@ def test_iqm_hand_computed() -> None:
     assert iqm(np.array([0.0, 0.0, 1.0, 100.0])) == pytest.approx(0.5)  # the outlier is trimmed
     scores = np.array([[0.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.0, 1.0, 1.0]])
     value, lo, hi = iqm_ci(scores, samples=300)
-    assert value == pytest.approx(iqm(scores)) and lo <= value <= hi
+    # Run means 0.5, 1.0, 0.5 -> weights 0.25, 1, 0.25 on the sorted 0.5, 0.5, 1.0: (0.125 + 0.5 + 0.25) / 1.5.
+    assert value == pytest.approx(0.875 / 1.5) and lo <= value <= hi
+    # Success rates 0.28, 0.36, 0.43 over 100 episodes each: about the middle run's, not the flattened
+    # 0/1 outcomes' IQM (0.21, mostly zeros).
+    rates = np.zeros((3, 100))
+    for i, k in enumerate((28, 36, 43)):
+        rates[i, :k] = 1.0
+    assert iqm_ci(rates, samples=50)[0] == pytest.approx((0.25 * 0.28 + 0.36 + 0.25 * 0.43) / 1.5)
+    assert iqm(rates) == pytest.approx(32 / 150)
     with pytest.raises(ValueError, match="runs, episodes"):
         iqm_ci(np.zeros(3))
 

@@ -1,9 +1,9 @@
-# The measured result of the agents issue: expert, random, BC, DAgger, PPO from scratch and PPO
-# fine-tuned from DAgger on the same 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
-# dagger+ppo is the fine-tuning run's 100k-step checkpoint: on 30 validation worlds (test-split seeds
-# 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.40 success, against 0.33 at
-# 50k, 0.27 at 150k, 0.33 at 200k, 0.17 at 250k, 0.30 at 300k, 0.13 at 400k and 0.37 for the DAgger
-# model it started from.
+# The measured result of the agents issue: expert, random, BC, DAgger (three training seeds: IQM over
+# them), PPO from scratch, PPO fine-tuned from DAgger and DAgger with the expert's obstacle memory as a
+# second image, on the same 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
+# dagger+ppo is the fine-tuning run's 150k-step checkpoint: on 30 validation worlds (test-split seeds
+# 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.20 success, against 0.10 at
+# 50k, 0.17 at 100k and 0.23 for the DAgger model it started from.
 name: full
 out_dir: docs/results
 env:
@@ -15,11 +15,11 @@ policies:
   - {name: expert, policy: expert}
   - {name: random, policy: random}
   - {name: bc, policy: runs/bc/model.zip}
-  - {name: dagger, policy: runs/dagger/model.zip}
+  - {name: dagger, policy: runs/dagger/model.zip, other_seeds: [runs/dagger_s1/model.zip, runs/dagger_s2/model.zip]}
   - {name: ppo, policy: runs/ppo/model.zip}
-  - {name: dagger+ppo, policy: runs/ppo_finetune/checkpoints/rl_model_100000_steps.zip}
-  - {name: dagger 4 frames, policy: runs/dagger4/model.zip}   # policy.frame_stack=4
-training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger4]
+  - {name: dagger+ppo, policy: runs/ppo_finetune/checkpoints/rl_model_150000_steps.zip}
+  - {name: dagger memory map, policy: runs/dagger_map/model.zip}   # policy.memory_map=48
+training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger_map]
 workers: 2
 videos: false
 trajectory_episodes: 4

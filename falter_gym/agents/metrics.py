@@ -145,8 +145,10 @@ def iqm(values: np.ndarray) -> float:
 
 
 def iqm_ci(scores: np.ndarray, samples: int = 2000, level: float = 0.95, seed: int = 0) -> tuple[float, float, float]:
-    """IQM of a ``(runs, episodes)`` score matrix with a stratified bootstrap CI: runs are resampled, and
-    each resampled run's episodes are resampled within it."""
+    """IQM over training runs of each run's mean score (a ``(runs, episodes)`` matrix: one task, each run
+    scored by its mean over the episodes, as rliable scores a run per task), with a stratified bootstrap CI:
+    runs are resampled, and each resampled run's episodes are resampled within it. Per-run means, not the
+    flattened matrix: the middle half of many 0/1 episode outcomes is mostly zeros or ones."""
     s = np.asarray(scores, dtype=float)
     if s.ndim != 2 or s.size == 0:
         raise ValueError(f"scores must be a non-empty (runs, episodes) matrix, got shape {s.shape}")
@@ -156,10 +158,10 @@ def iqm_ci(scores: np.ndarray, samples: int = 2000, level: float = 0.95, seed: i
     for b in range(samples):
         r = rng.integers(0, runs, size=runs)
         e = rng.integers(0, eps, size=(runs, eps))
-        stats[b] = iqm(s[r[:, None], e])
+        stats[b] = iqm(s[r[:, None], e].mean(axis=1))
     alpha = (1.0 - level) / 2.0
     lo, hi = np.quantile(stats, [alpha, 1.0 - alpha])
-    return iqm(s), float(lo), float(hi)
+    return iqm(s.mean(axis=1)), float(lo), float(hi)
 
 
 def summarise(results: Sequence[EpisodeResult], samples: int = 2000, seed: int = 0) -> dict[str, dict[str, float]]:
