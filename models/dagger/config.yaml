@@ -1,4 +1,4 @@
-name: dagger
+name: dagger_s2
 runs_dir: runs
 method: dagger
 env:
@@ -7,13 +7,14 @@ env:
   overrides: {}
   max_episode_steps: null
 expert: default
-seed: 0
+seed: 2
 policy:
   features_dim: 128
   net_arch:
   - 64
   - 64
   frame_stack: 1
+  memory_map: 0
 ppo:
   learning_rate: 0.0003
   batch_size: 128
