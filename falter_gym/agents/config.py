@@ -40,6 +40,10 @@ class EnvSpec:
             raise ValueError(f"env.overrides must be a mapping of EnvConfig fields, got {self.overrides!r}")
 
 
+#: The smallest memory-map side NatureCNN accepts (8x8/4, 4x4/2, 3x3/1 convolutions) [px].
+MIN_MEMORY_MAP = 36
+
+
 @dataclass(frozen=True)
 class PolicyNet:
     """The SB3 ``MultiInputPolicy``: NatureCNN on the uint8 depth image, an MLP on the state vector."""
@@ -56,14 +60,16 @@ class PolicyNet:
     memory_map: int = param(
         0,
         "side [px] of the egocentric obstacle-memory image the policy reads beside the depth frame "
-        "(falter_gym.agents.memory; 0: none, else >= 36)",
+        "(falter_gym.agents.memory; 0: none, else >= MIN_MEMORY_MAP)",
         low=0,
         high=256,
     )
 
     def __post_init__(self) -> None:
-        if 0 < self.memory_map < 36:
-            raise ValueError(f"policy.memory_map {self.memory_map}: allowed values: 0 (none) or 36..256 [px]")
+        if 0 < self.memory_map < MIN_MEMORY_MAP:
+            raise ValueError(
+                f"policy.memory_map {self.memory_map}: allowed values: 0 (none) or {MIN_MEMORY_MAP}..256 [px]"
+            )
 
 
 @dataclass(frozen=True)

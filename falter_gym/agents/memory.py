@@ -31,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from falter_gym.agents.config import MIN_MEMORY_MAP
 from falter_gym.baselines import FalterExpert
 from falter_gym.baselines.expert import ExpertMemory, load_expert_config
 from falter_gym.planning.obstacle_map import ObstacleMap
@@ -39,8 +40,6 @@ from falter_gym.planning.obstacle_map import ObstacleMap
 OCCUPIED, UNSEEN, FREE = 255, 96, 0
 #: The observation key of the memory image.
 MAP_KEY = "map"
-#: The smallest image side NatureCNN accepts (8x8/4, 4x4/2, 3x3/1 convolutions) [px].
-MIN_SIZE = 36
 #: The expert preset (configs/expert) whose memory (resolution, bands, hit threshold) the image shows.
 MAP_PRESET = "default"
 
@@ -112,8 +111,10 @@ class MemoryMapper:
     floor map of each env's current episode (:meth:`FalterExpert.from_env`)."""
 
     def __init__(self, expert: FalterExpert, size: int) -> None:
-        if size < MIN_SIZE:
-            raise ValueError(f"memory map size {size}: allowed values: >= {MIN_SIZE} (NatureCNN's smallest input)")
+        if size < MIN_MEMORY_MAP:
+            raise ValueError(
+                f"memory map size {size}: allowed values: >= {MIN_MEMORY_MAP} (NatureCNN's smallest input)"
+            )
         if expert.cfg.planner != "mapping":
             raise ValueError(f"memory map: the expert preset's planner is {expert.cfg.planner!r}; allowed: 'mapping'")
         self.expert, self.size = expert, size
