@@ -60,7 +60,7 @@ class PolicyNet:
     memory_map: int = param(
         0,
         "side [px] of the egocentric obstacle-memory image the policy reads beside the depth frame "
-        "(falter_gym.agents.memory; 0: none, else >= MIN_MEMORY_MAP)",
+        "(falter_gym.agents.memory; 0: none, else >= 36, MIN_MEMORY_MAP)",
         low=0,
         high=256,
     )
