@@ -275,6 +275,26 @@ def bench_subproc_constant(n_envs: int, n_steps: int) -> float:
         venv.close()
 
 
+def bench_dummy(n_envs: int, n_steps: int, seed: int) -> float:
+    """Total agent steps/s of a ``DummyVecEnv`` of ``n_envs`` ``Rooms-v0`` envs in this (pinned) process: a
+    grouped worker's share without IPC, so its ratio to one env shows what n envs cost each other."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([_make_rooms] * n_envs)
+    try:
+        venv.seed(seed)
+        venv.reset()
+        actions = random_actions(n_steps * n_envs, seed).reshape(n_steps, n_envs, 4)
+        for a in actions[:50]:
+            venv.step(a)
+        t0 = time.perf_counter()
+        for a in actions[50:]:
+            venv.step(a)
+        return (n_steps - 50) * n_envs / (time.perf_counter() - t0)
+    finally:
+        venv.close()
+
+
 def _independent_worker(core: int, n_steps: int, seed: int, go, out) -> None:  # type: ignore[no-untyped-def]
     os.sched_setaffinity(0, {core})
     env = make_env()
@@ -393,7 +413,7 @@ def main() -> None:
 
     vec_rows: list[Row] = []
     if not args.no_vec and len(all_cores) >= 2:
-        one, two, two_inline, grouped, base_rate, indep, ipc_one, ipc_two = [], [], [], [], [], [], [], []
+        one, two, two_inline, grouped, base_rate, indep, ipc_one, ipc_two, dummy = ([] for _ in range(9))
         per_worker = args.envs_per_worker
         for rep in range(args.repeats):
             s = args.seed + 100_000 * rep + 30_000
@@ -410,6 +430,7 @@ def main() -> None:
             run_steps(e, 200, s)
             base_rate.append(run_steps(e, args.vec_steps, s)[0])
             e.close()
+            dummy.append(bench_dummy(per_worker, max(100, args.vec_steps // per_worker), s))
         vec_rows = [
             Row("one process, plain loop (same repeats)", "steps/s", base_rate, 0),
             Row("SubprocVecEnv, 1 worker: total steps/s", "steps/s", one, 0),
@@ -424,6 +445,8 @@ def main() -> None:
             Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
             Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
             Row("  their scaling over one process (machine limit)", "x", [a / b for a, b in zip(indep, base_rate)], 2),
+            Row(f"DummyVecEnv of {per_worker} envs, one core (a worker's share)", "steps/s", dummy, 0),
+            Row("  its ratio to one plain process", "x", [a / b for a, b in zip(dummy, base_rate)], 2),
         ]
 
     cpu = platform.processor() or platform.machine()

@@ -225,9 +225,12 @@ def test_few_primitive_footprints_equal_the_vectorised_ones() -> None:
             1.0,
             Kind.PILLAR,
         )
-    mixed = Primitives()
-    mixed.extend(many)
-    mixed.extend(cyls)
-    vectorised = footprint_polygons(mixed, 0.1)[300:]  # > _FEW boxes: the numpy path for the cylinders too
-    few = footprint_polygons(cyls, 0.1)  # no boxes: the Python-float path
+    # Cylinders go through a Python-float loop: the same vertices as numpy arithmetic on the 24-gon arrays.
+    ang = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
+    vectorised = []
+    for cx, cy, _, rad, _ in cyls.cylinders:
+        rr = (rad + 0.05) / np.cos(np.pi / 24)
+        poly = np.stack([cx + rr * np.cos(ang), cy + rr * np.sin(ang)], axis=1)
+        vectorised.append(np.rint(poly * (16 / 0.1) - 8.0).astype(np.int32))
+    few = footprint_polygons(cyls, 0.1)
     assert len(few) == 200 and all(np.array_equal(a, b) for a, b in zip(few, vectorised))

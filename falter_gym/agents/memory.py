@@ -144,8 +144,8 @@ class MemoryMapper:
         Returns the images ``(n, bands, size, size)`` and the memories."""
         n = len(state)
         start = np.asarray(episode_start, bool).reshape(-1)
-        if memories is None or len(memories) != n:
-            memories, start = [self.expert.new_memory(i) for i in range(n)], np.ones(n, bool)
+        if memories is None or len(memories) != n:  # fresh memories: every env starts an episode now
+            memories, start = [self.expert.new_memory(i) for i in range(n)], np.zeros(n, bool)
         out = np.empty((n, self.bands, self.size, self.size), np.uint8)
         for i in range(n):
             if start[i]:
@@ -166,7 +166,7 @@ class MemoryMapObservation(gym.Wrapper):
     def __init__(self, env: gym.Env, size: int) -> None:
         super().__init__(env)
         self.mapper = MemoryMapper.from_env(env, size)
-        self.observation_space = with_map(env.observation_space, size)
+        self.observation_space = spaces.Dict({**env.observation_space.spaces, MAP_KEY: self.mapper.space()})
         self._memories: list[ExpertMemory] | None = None
 
     def _add(self, obs: dict[str, np.ndarray], start: bool) -> dict[str, np.ndarray]:

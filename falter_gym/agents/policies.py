@@ -19,6 +19,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper
 from falter_gym.agents.stacking import FrameStack, stack_factor
+from falter_gym.baselines.expert import ExpertMemory
 
 ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 #: Policy-class modules of the SB3 algorithms ``falter`` trains (PPO's lives in ``common.policies``).
@@ -122,7 +123,7 @@ class PolicyCarry:
     a memory map: the stack of the last observations and the per-env obstacle memories."""
 
     stack: FrameStack | None = None
-    memories: list[Any] | None = None
+    memories: list[ExpertMemory] | None = None
 
 
 class SB3Policy:

@@ -112,10 +112,9 @@ def dilate_box(occupancy: np.ndarray, radius_cells: float) -> np.ndarray:
 #: Fixed-point bits of the polygon vertices passed to ``cv2.fillConvexPoly`` (1/16 cell).
 _SHIFT = 4
 _CIRCLE = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
-_CIRCLE_COS, _CIRCLE_SIN = np.cos(_CIRCLE), np.sin(_CIRCLE)
-_CIRCLE_CS = tuple(zip(_CIRCLE_COS.tolist(), _CIRCLE_SIN.tolist()))
+_CIRCLE_CS = tuple(zip(np.cos(_CIRCLE).tolist(), np.sin(_CIRCLE).tolist()))
 _FEW = 4
-"""Primitives up to which :func:`footprint_polygons` loops over Python floats instead of numpy."""
+"""Boxes up to which :func:`footprint_polygons` loops over Python floats instead of numpy."""
 _CORNER_X = np.array([-1.0, 1.0, 1.0, -1.0])
 _CORNER_Y = np.array([-1.0, -1.0, 1.0, 1.0])
 
@@ -138,9 +137,9 @@ def footprint_polygons(
     boxes = prims.boxes if box_mask is None else prims.boxes[np.asarray(box_mask, dtype=bool)]
     cyls = prims.cylinders if cylinder_mask is None else prims.cylinders[np.asarray(cylinder_mask, dtype=bool)]
     n = len(boxes)
-    if n <= _FEW:  # one candidate obstacle (world generation's inner loop): the same arithmetic in floats
-        return _few_polygons(boxes, cyls, scale, (float(offset[0]), float(offset[1])), half)
-    if n:
+    if 0 < n <= _FEW:  # one candidate obstacle (world generation's inner loop): the same arithmetic in floats
+        polys.extend(_few_box_polygons(boxes, scale, (float(offset[0]), float(offset[1])), half))
+    elif n:
         local = np.empty((n, 4, 2))  # corners (-hx,-hy), (hx,-hy), (hx,hy), (-hx,hy) of the grown boxes
         local[:, :, 0] = (boxes[:, 3] + half)[:, None] * _CORNER_X
         local[:, :, 1] = (boxes[:, 4] + half)[:, None] * _CORNER_Y
@@ -149,42 +148,32 @@ def footprint_polygons(
         rot_t[:, 0, 0], rot_t[:, 0, 1], rot_t[:, 1, 0], rot_t[:, 1, 1] = c, s, -s, c
         corners = np.matmul(local, rot_t) + boxes[:, None, :2]
         polys.extend(np.rint((corners - offset) * scale - 0.5 * (1 << _SHIFT)).astype(np.int32))
-    for cx, cy, _, rad, _ in cyls:
+    ox, oy, shift = float(offset[0]), float(offset[1]), 0.5 * (1 << _SHIFT)
+    for cx, cy, _, rad, _ in cyls.tolist():  # 24-gons, one at a time: Python floats, rounding half to even
         rr = (rad + half) / math.cos(math.pi / 24)
-        poly = np.stack([cx + rr * _CIRCLE_COS, cy + rr * _CIRCLE_SIN], axis=1)
-        polys.append(np.rint((poly - offset) * scale - 0.5 * (1 << _SHIFT)).astype(np.int32))
+        poly = [
+            (round((cx + rr * c - ox) * scale - shift), round((cy + rr * s - oy) * scale - shift))
+            for c, s in _CIRCLE_CS
+        ]
+        polys.append(np.array(poly, np.int32))
     return polys
 
 
-def _few_polygons(
-    boxes: np.ndarray, cyls: np.ndarray, scale: float, offset: tuple[float, float], half: float
-) -> list[np.ndarray]:
-    """:func:`footprint_polygons` for a few primitives: the same operations in the same order on Python
-    floats (numpy's per-call overhead dominates tiny arrays), rounding half to even like ``np.rint``;
-    the sines and cosines still come from numpy, so every vertex is identical."""
+def _few_box_polygons(boxes: np.ndarray, scale: float, offset: tuple[float, float], half: float) -> list[np.ndarray]:
+    """The box polygons of :func:`footprint_polygons` for a few boxes: the same operations in the same order
+    on Python floats (numpy's per-call overhead dominates tiny arrays), rounding half to even like
+    ``np.rint``; the sines and cosines still come from numpy, so every vertex is identical."""
     ox, oy = offset
     shift = 0.5 * (1 << _SHIFT)
     polys: list[np.ndarray] = []
-    if len(boxes):
-        cos, sin = np.cos(boxes[:, 6]).tolist(), np.sin(boxes[:, 6]).tolist()
-        for (bx, by, _, hx, hy, _, _), c, s in zip(boxes.tolist(), cos, sin):
-            ax, ay = hx + half, hy + half
-            poly = []
-            for lx, ly in ((-ax, -ay), (ax, -ay), (ax, ay), (-ax, ay)):  # as _CORNER_X, _CORNER_Y
-                x, y = (lx * c + ly * -s) + bx, (lx * s + ly * c) + by
-                poly.append((round((x - ox) * scale - shift), round((y - oy) * scale - shift)))
-            polys.append(np.array(poly, np.int32))
-    for cx, cy, _, rad, _ in cyls.tolist():
-        rr = (rad + half) / math.cos(math.pi / 24)
-        polys.append(
-            np.array(
-                [
-                    (round((cx + rr * c - ox) * scale - shift), round((cy + rr * s - oy) * scale - shift))
-                    for c, s in _CIRCLE_CS
-                ],
-                np.int32,
-            )
-        )
+    cos, sin = np.cos(boxes[:, 6]).tolist(), np.sin(boxes[:, 6]).tolist()
+    for (bx, by, _, hx, hy, _, _), c, s in zip(boxes.tolist(), cos, sin):
+        ax, ay = hx + half, hy + half
+        poly = []
+        for lx, ly in ((-ax, -ay), (ax, -ay), (ax, ay), (-ax, ay)):  # as _CORNER_X, _CORNER_Y
+            x, y = (lx * c + ly * -s) + bx, (lx * s + ly * c) + by
+            poly.append((round((x - ox) * scale - shift), round((y - oy) * scale - shift)))
+        polys.append(np.array(poly, np.int32))
     return polys
 
 
