@@ -10,14 +10,21 @@ Prints, each as the median and spread (inter-quartile range, min-max) over ``--r
 * the raw limit: the env's 16 physics substeps alone (controller + forces + contact test +
   ``stepSimulation``, as ``FalterEnv.step`` runs them) plus one ray-cast depth frame alone, measured in
   the same process; also bare ``stepSimulation`` x 16 + one frame, for reference;
-* the ratio env / limit;
+* the ratio env / limit; the limit above is the median of hovering physics (where the contact test
+  rarely queries Bullet) and the median frame, while the env's steps/s is steps over total time, a
+  mean over real episodes: so the limit is measured once more as the *mean* physics in the states
+  random-action episodes visit (replayed from recorded poses, velocities and commands) plus the mean
+  frame over the episode poses, and the ratio env / that limit printed beside it;
 * the reply a ``SubprocVecEnv`` worker pickles every step (obs, reward, done, info): its size and its
   pickle + unpickle time on the pinned core (no second process: the per-step IPC payload cost);
 * 2-process ``SubprocVecEnv`` (``"falter_gym:falter_gym/Rooms-v0"``) total steps/s and its scaling over
   one process (the plain loop) and over a 1-worker ``SubprocVecEnv``; the same for 2 envs in
   ``falter_gym.agents.vec_env.InlineSubprocVecEnv`` (env 0 in the main process, 1 worker); for reference, two independent
   single-env processes pinned to two cores at the same time (no IPC at all): what the machine allows;
-  and a ``SubprocVecEnv`` of a no-work env with the same spaces and info: the IPC round trip alone.
+  and a ``SubprocVecEnv`` of a no-work env with the same spaces and info: the IPC round trip alone;
+* ``GroupedSubprocVecEnv(inline=True, spin_s=SPIN_S)``: the first group stepped by the main process
+  and both processes polling the pipe instead of sleeping in ``recv``, with 1 and with
+  ``--envs-per-worker`` envs per process.
 
 Everything except the multi-process rows runs pinned to one core (``os.sched_setaffinity``); BLAS
 and OpenMP thread pools are limited to one thread, set before numpy is imported (spinning pool threads
@@ -52,6 +59,7 @@ import pybullet as pb  # noqa: E402
 import falter_gym  # noqa: E402,F401  (registers the ids)
 
 ENV_ID = "falter_gym/Rooms-v0"
+SPIN_S = 0.005  # [s] pipe polling of the grouped-spin rows: longer than a step plus the caller's work
 
 
 # ---------------------------------------------------------------------------------------------- utils
@@ -130,8 +138,11 @@ def episode_poses(env: gym.Env, n: int, seed: int) -> list[tuple[np.ndarray, np.
     return poses
 
 
-def bench_depth(env: gym.Env, poses: list, repeats: int) -> list[float]:
-    """Median time [ms] of one frame (backend z-depth + clamping) over ``poses``, once per repeat."""
+def bench_depth(
+    env: gym.Env, poses: list, repeats: int, statistic: Callable[[list[float]], float] = statistics.median
+) -> list[float]:
+    """``statistic`` (median) of the time [ms] of one frame (backend z-depth + clamping) over ``poses``,
+    once per repeat."""
     sensor = env.unwrapped.sensor
     out = []
     for _ in range(repeats):
@@ -140,7 +151,7 @@ def bench_depth(env: gym.Env, poses: list, repeats: int) -> list[float]:
             t0 = time.perf_counter()
             sensor.capture(origin, rot)
             t.append(time.perf_counter() - t0)
-        out.append(statistics.median(t) * 1e3)
+        out.append(statistic(t) * 1e3)
     return out
 
 
@@ -174,6 +185,51 @@ def bench_physics(env: gym.Env, n_agent_steps: int, seed: int) -> tuple[list[flo
         if np.linalg.norm(np.asarray(copter.position()) - start) > 1.0 or touching:
             copter.reset(start, yaw)
     return full, bare
+
+
+def bench_physics_episodes(env: gym.Env, n_agent_steps: int, seed: int) -> list[float]:
+    """Time [ms] of one agent step's physics alone (the loop of :func:`bench_physics`) in the states that
+    random-action episodes really visit: each episode's pre-step states (pose, velocities) and commands
+    are recorded, and before the next reset the copter is put back into each of them and the loop
+    timed with that step's command. Near obstacles the contact test queries Bullet's closest points,
+    while hovering at the start it rarely does: this is the physics of the env's own workload."""
+    base = env.unwrapped
+    cfg = base.cfg
+    copter, scene, c = base.copter, base.scene, base.client
+    out: list[float] = []
+    records: list[tuple] = []
+
+    def replay() -> None:
+        body = copter.body_id
+        for pos, orn, lin, ang, v, w in records:
+            pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=c)
+            pb.resetBaseVelocity(body, lin, ang, physicsClientId=c)
+            t0 = time.perf_counter()
+            for _ in range(base.n_substeps):
+                p = copter.apply_step(v, w)
+                touching = scene.touching(body, p)
+                pb.stepSimulation(physicsClientId=c)
+                if touching:
+                    break
+            out.append((time.perf_counter() - t0) * 1e3)
+        records.clear()
+
+    env.reset(seed=seed)
+    for i, a in enumerate(random_actions(n_agent_steps, seed)):
+        body = copter.body_id
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+        lin, ang = pb.getBaseVelocity(body, physicsClientId=c)
+        yaw = copter.kinematics().yaw
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        vf, vl, vu = (cfg.max_speed * float(x) for x in a[:3])  # the env's mapping of the action
+        v_cmd = (float(cy * vf - sy * vl), float(sy * vf + cy * vl), vu)
+        records.append((pos, orn, lin, ang, v_cmd, cfg.max_yaw_rate * float(a[3])))
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            replay()
+            env.reset(seed=seed + 1 + i)
+    replay()
+    return out
 
 
 def bench_payload(env: gym.Env, n: int, seed: int) -> tuple[list[int], list[float], list[float]]:
@@ -214,8 +270,9 @@ def bench_subproc(n_envs: int, n_steps: int, seed: int, kind: str = "subproc", n
     over the process's cores), random actions, auto-resets included. ``kind``: ``subproc`` (SB3's
     ``SubprocVecEnv``, one worker per env), ``inline`` (falter_gym's ``InlineSubprocVecEnv``: env 0 in
     this process, stepped while the ``n_envs - 1`` workers step) or ``grouped`` (falter_gym's
-    ``GroupedSubprocVecEnv``: the envs split over ``n_workers`` processes). ``n_steps`` counts steps of
-    the vectorised env."""
+    ``GroupedSubprocVecEnv``: the envs split over ``n_workers`` processes) or ``grouped-spin`` (the same
+    with the first group stepped by this process and both sides polling the pipe for ``SPIN_S``: the
+    ``n_workers`` processes include this one). ``n_steps`` counts steps of the vectorised env."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
@@ -223,6 +280,8 @@ def bench_subproc(n_envs: int, n_steps: int, seed: int, kind: str = "subproc", n
     fns = [_make_rooms] * n_envs
     if kind == "grouped":
         venv = GroupedSubprocVecEnv(fns, n_workers)
+    elif kind == "grouped-spin":
+        venv = GroupedSubprocVecEnv(fns, n_workers, inline=True, spin_s=SPIN_S)
     else:
         venv = {"subproc": SubprocVecEnv, "inline": InlineSubprocVecEnv}[kind](fns)
     try:
@@ -361,6 +420,7 @@ def main() -> None:
     tiny.unwrapped.sensor.capture(*poses[0])
 
     steps, steps_expert, resets_ms, ray_ms, tiny_ms, phys_ms, bare_ms = [], [], [], [], [], [], []
+    phys_ep_ms, ray_mean_ms = [], []
     payload_bytes, payload_us, info_us = [], [], []
     episode_lengths = []
     for rep in range(args.repeats):
@@ -377,6 +437,9 @@ def main() -> None:
         full, bare = bench_physics(env, 300, s + 90_000)
         phys_ms.append(statistics.median(full))
         bare_ms.append(statistics.median(bare))
+        phys_ep_ms.append(statistics.fmean(bench_physics_episodes(env, 600, s + 95_000)))
+        env.reset(seed=args.seed + 7)
+        ray_mean_ms += bench_depth(env, poses, 1, statistics.fmean)
         sizes, whole, info_part = bench_payload(env, 300, s + 110_000)
         payload_bytes.append(statistics.median(sizes))
         payload_us.append(statistics.median(whole))
@@ -385,6 +448,9 @@ def main() -> None:
     limit = [1e3 / (p + r) for p, r in zip(phys_ms, ray_ms)]
     limit_bare = [1e3 / (p + r) for p, r in zip(bare_ms, ray_ms)]
     ratio = [a / b for a, b in zip(steps, limit)]
+    # The env's steps/s is steps over total time, a mean: so is this limit, over the states episodes visit.
+    limit_ep = [1e3 / (p + r) for p, r in zip(phys_ep_ms, ray_mean_ms)]
+    ratio_ep = [a / b for a, b in zip(steps, limit_ep)]
     n_sub = env.unwrapped.n_substeps
 
     rows = [
@@ -404,6 +470,10 @@ def main() -> None:
         Row("raw limit: physics + one raycast frame", "steps/s", limit, 0),
         Row("raw limit, bare: stepSimulation only + one frame", "steps/s", limit_bare, 0),
         Row("ratio env / raw limit", "", ratio, 2),
+        Row("physics alone in episode states (mean)", "ms", phys_ep_ms, 3),
+        Row("depth frame 64x48, raycast (mean over poses)", "ms", ray_mean_ms, 3),
+        Row("raw limit in episode states: mean physics + frame", "steps/s", limit_ep, 0),
+        Row("ratio env / raw limit in episode states", "", ratio_ep, 2),
         Row("SubprocVecEnv step reply (obs+info...), pickled", "bytes", payload_bytes, 0),
         Row("  its pickle + unpickle per step (one core)", "us", payload_us, 1),
         Row("  of which the info dict", "us", info_us, 1),
@@ -414,6 +484,7 @@ def main() -> None:
     vec_rows: list[Row] = []
     if not args.no_vec and len(all_cores) >= 2:
         one, two, two_inline, grouped, base_rate, indep, ipc_one, ipc_two, dummy = ([] for _ in range(9))
+        spin_one, spin_group = [], []
         per_worker = args.envs_per_worker
         for rep in range(args.repeats):
             s = args.seed + 100_000 * rep + 30_000
@@ -422,6 +493,10 @@ def main() -> None:
             two.append(bench_subproc(2, args.vec_steps, s))
             two_inline.append(bench_subproc(2, args.vec_steps, s, kind="inline"))
             grouped.append(bench_subproc(2 * per_worker, max(100, args.vec_steps // per_worker), s, kind="grouped"))
+            spin_one.append(bench_subproc(2, args.vec_steps, s, kind="grouped-spin"))
+            spin_group.append(
+                bench_subproc(2 * per_worker, max(100, args.vec_steps // per_worker), s, kind="grouped-spin")
+            )
             ipc_one.append(bench_subproc_constant(1, args.vec_steps))
             ipc_two.append(bench_subproc_constant(2, args.vec_steps))
             indep.append(bench_independent(all_cores[:2], args.vec_steps, s))
@@ -441,6 +516,10 @@ def main() -> None:
             Row("  its scaling over one process", "x", [a / b for a, b in zip(two_inline, base_rate)], 2),
             Row(f"GroupedSubprocVecEnv, 2 workers x {per_worker} envs", "steps/s", grouped, 0),
             Row("  its scaling over one process", "x", [a / b for a, b in zip(grouped, base_rate)], 2),
+            Row("GroupedSubprocVecEnv inline+spin, 2 processes x 1 env", "steps/s", spin_one, 0),
+            Row("  its scaling over one process", "x", [a / b for a, b in zip(spin_one, base_rate)], 2),
+            Row(f"GroupedSubprocVecEnv inline+spin, 2 processes x {per_worker} envs", "steps/s", spin_group, 0),
+            Row("  its scaling over one process", "x", [a / b for a, b in zip(spin_group, base_rate)], 2),
             Row("SubprocVecEnv of a no-work env, 1 worker (IPC only)", "steps/s", ipc_one, 0),
             Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
             Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
@@ -467,7 +546,8 @@ def main() -> None:
         ("steps/s random >= 1000", statistics.median(steps) >= 1000),
         ("steps/s expert >= 700", bool(steps_expert) and statistics.median(steps_expert) >= 700),
         ("reset() median <= 5 ms", statistics.median(resets_ms) <= 5.0),
-        ("env/limit >= 0.8", statistics.median(ratio) >= 0.8),
+        ("env/limit (hover) >= 0.8", statistics.median(ratio) >= 0.8),
+        ("env/limit (episode states) >= 0.8", statistics.median(ratio_ep) >= 0.8),
     ]
     if vec_rows:
         targets.append(("2-process SubprocVecEnv >= 1.7x", statistics.median(vec_rows[3].values) >= 1.7))
@@ -476,6 +556,18 @@ def main() -> None:
             (
                 f"2-process GroupedSubprocVecEnv ({per_worker} envs each) >= 1.7x",
                 statistics.median(vec_rows[8].values) >= 1.7,
+            )
+        )
+        targets.append(
+            (
+                "2-process GroupedSubprocVecEnv inline+spin (1 env each) >= 1.7x",
+                statistics.median(vec_rows[10].values) >= 1.7,
+            )
+        )
+        targets.append(
+            (
+                f"2-process GroupedSubprocVecEnv inline+spin ({per_worker} envs each) >= 1.7x",
+                statistics.median(vec_rows[12].values) >= 1.7,
             )
         )
     print("-" * 100)

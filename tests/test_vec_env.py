@@ -60,8 +60,9 @@ def test_inline_steps_exactly_like_subproc() -> None:
     [
         lambda fns: InlineSubprocVecEnv(fns, start_method="forkserver"),
         lambda fns: GroupedSubprocVecEnv(fns, n_workers=2, start_method="forkserver"),
+        lambda fns: GroupedSubprocVecEnv(fns, n_workers=2, start_method="forkserver", inline=True, spin_s=0.002),
     ],
-    ids=["inline", "grouped"],
+    ids=["inline", "grouped", "grouped-inline-spin"],
 )
 def test_attribute_access_maps_indices_and_wraps(make_venv) -> None:
     venv = make_venv([_make] * 3)
@@ -85,12 +86,16 @@ def test_bad_sizes_are_clear_errors() -> None:
         InlineSubprocVecEnv([_make])
     with pytest.raises(ValueError, match="n_workers must be in 1..3"):
         GroupedSubprocVecEnv([_make] * 3, n_workers=4)
+    with pytest.raises(ValueError, match="spin_s must be in"):
+        GroupedSubprocVecEnv([_make] * 3, n_workers=2, spin_s=-1.0)
 
 
-def test_grouped_steps_exactly_like_dummy() -> None:
+@pytest.mark.parametrize(("inline", "spin_s"), [(False, 0.0), (True, 0.0), (True, 0.002)])
+def test_grouped_steps_exactly_like_dummy(inline: bool, spin_s: float) -> None:
     ref = _run(DummyVecEnv([_make] * 5))
-    venv = GroupedSubprocVecEnv([_make] * 5, n_workers=2, start_method="forkserver")
+    venv = GroupedSubprocVecEnv([_make] * 5, n_workers=2, start_method="forkserver", inline=inline, spin_s=spin_s)
     assert venv.groups == [[0, 1], [2, 3, 4]]
+    assert len(venv.processes) == (1 if inline else 2)  # inline: group 0 steps in this process
     got = _run(venv)
     assert _same_runs(got, ref, exact_rewards_from=0) >= 5  # every env auto-reset at least once
 

@@ -20,6 +20,7 @@ the same env functions, with rewards in float32 like its buffer.
 from __future__ import annotations
 
 import multiprocessing as mp
+import time
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from typing import Any
@@ -117,88 +118,156 @@ class InlineSubprocVecEnv(VecEnv):
         return self._merge(indices, lambda child, ids: child.env_is_wrapped(wrapper_class, ids))
 
 
-def _group_worker(remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper) -> None:
-    """A :class:`GroupedSubprocVecEnv` worker: a ``DummyVecEnv`` of its env functions, driven by
-    ``(command, data)`` messages: ``step`` (actions), ``reset`` (seeds, options), ``spaces``, ``call`` (a
-    ``DummyVecEnv`` method name, args, kwargs) and ``close``."""
+def _recv(conn: Connection, spin_s: float) -> Any:
+    """``conn.recv()``, after polling the pipe (busy, without sleeping) for up to ``spin_s`` [s].
+
+    A process asleep in ``recv`` is woken by the kernel when the message arrives, which on a small VM
+    takes about as long as a ``Rooms-v0`` step; a process that polls sees it at once. Polling burns the
+    core it runs on, so it pays only while every process has a core of its own."""
+    if spin_s > 0.0 and not conn.poll():
+        deadline = time.perf_counter() + spin_s
+        while not conn.poll() and time.perf_counter() < deadline:
+            pass
+    return conn.recv()
+
+
+def _serve(venv: DummyVecEnv, cmd: str, data: Any) -> Any:
+    """The reply of a group's ``DummyVecEnv`` to one ``(command, data)`` message: ``step`` (actions),
+    ``reset`` (seeds, options), ``spaces`` or ``call`` (a ``DummyVecEnv`` method name, args, kwargs)."""
+    if cmd == "step":
+        return venv.step(data)
+    if cmd == "reset":
+        venv._seeds, venv._options = data
+        obs = venv.reset()
+        return obs, venv.reset_infos
+    if cmd == "spaces":
+        return venv.observation_space, venv.action_space
+    if cmd == "call":
+        name, args, kwargs = data
+        return getattr(venv, name)(*args, **kwargs)
+    raise NotImplementedError(f"GroupedSubprocVecEnv worker: unknown command {cmd!r}")
+
+
+def _group_worker(
+    remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper, spin_s: float = 0.0
+) -> None:
+    """A :class:`GroupedSubprocVecEnv` worker: a ``DummyVecEnv`` of its env functions, answering
+    :func:`_serve`'s messages until ``close``."""
     parent_remote.close()
     venv = DummyVecEnv(env_fns.var)
     try:
         while True:
-            cmd, data = remote.recv()
-            if cmd == "step":
-                remote.send(venv.step(data))
-            elif cmd == "reset":
-                venv._seeds, venv._options = data
-                obs = venv.reset()
-                remote.send((obs, venv.reset_infos))
-            elif cmd == "spaces":
-                remote.send((venv.observation_space, venv.action_space))
-            elif cmd == "call":
-                name, args, kwargs = data
-                remote.send(getattr(venv, name)(*args, **kwargs))
-            elif cmd == "close":
+            cmd, data = _recv(remote, spin_s)
+            if cmd == "close":
                 venv.close()
                 remote.close()
                 break
-            else:
-                raise NotImplementedError(f"GroupedSubprocVecEnv worker: unknown command {cmd!r}")
+            remote.send(_serve(venv, cmd, data))
     except (EOFError, KeyboardInterrupt):
         pass
 
 
+class _InProcessGroup:
+    """A group stepped by the calling process, behind a worker pipe's ``send``/``recv``: ``send`` runs the
+    command at once (so a group sent to last steps while the workers step theirs), ``recv`` returns its reply."""
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]]) -> None:
+        self.venv = DummyVecEnv(env_fns)
+        self._reply: Any = None
+
+    def send(self, message: tuple[str, Any]) -> None:
+        cmd, data = message
+        if cmd == "close":
+            self.venv.close()
+        else:
+            self._reply = _serve(self.venv, cmd, data)
+
+    def recv(self) -> Any:
+        reply, self._reply = self._reply, None
+        return reply
+
+    def poll(self) -> bool:
+        return True
+
+
 class GroupedSubprocVecEnv(VecEnv):
-    """``env_fns`` split into ``n_workers`` contiguous groups, each group a ``DummyVecEnv`` in one process."""
+    """``env_fns`` split into ``n_workers`` contiguous groups, each group a ``DummyVecEnv`` in one process.
+
+    ``inline=True``: the first group is stepped by the calling process itself, after the other groups'
+    actions are sent, so ``n_workers`` processes include this one (2 workers on 2 cores: this process
+    and one subprocess). ``spin_s`` > 0: both sides poll the pipe for up to ``spin_s`` [s] before they
+    sleep in ``recv`` (see :func:`_recv`); use it only when no process shares a core with another."""
 
     def __init__(
-        self, env_fns: list[Callable[[], gym.Env]], n_workers: int = 2, start_method: str | None = None
+        self,
+        env_fns: list[Callable[[], gym.Env]],
+        n_workers: int = 2,
+        start_method: str | None = None,
+        inline: bool = False,
+        spin_s: float = 0.0,
     ) -> None:
         n = len(env_fns)
         if not 1 <= n_workers <= n:
             raise ValueError(
                 f"GroupedSubprocVecEnv: n_workers must be in 1..{n} (one env at least per worker), got {n_workers}"
             )
+        if not 0.0 <= spin_s <= 1.0:
+            raise ValueError(f"GroupedSubprocVecEnv: spin_s must be in [0, 1] s, got {spin_s}")
         if start_method is None:
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(start_method)
         bounds = np.linspace(0, n, n_workers + 1).round().astype(int)
         self.groups = [list(range(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
-        self.remotes: list[Connection] = []
+        self.spin_s = spin_s
+        self.remotes: list[Connection | _InProcessGroup] = []
         self.processes = []
-        for group in self.groups:
+        for w, group in enumerate(self.groups):
+            if inline and w == 0:
+                self.remotes.append(_InProcessGroup([env_fns[i] for i in group]))
+                continue
             remote, work_remote = ctx.Pipe()
             fns = CloudpickleWrapper([env_fns[i] for i in group])
-            process = ctx.Process(target=_group_worker, args=(work_remote, remote, fns), daemon=True)
+            process = ctx.Process(target=_group_worker, args=(work_remote, remote, fns, spin_s), daemon=True)
             process.start()
             work_remote.close()
             self.remotes.append(remote)
             self.processes.append(process)
-        self.remotes[0].send(("spaces", None))
-        observation_space, action_space = self.remotes[0].recv()
+        # Messages go to the subprocesses first and to the in-process group last (it runs on send).
+        self._order = sorted(range(len(self.groups)), key=lambda w: isinstance(self.remotes[w], _InProcessGroup))
+        self._send(lambda w: ("spaces", None), [0])
+        observation_space, action_space = self._recv(0)
         super().__init__(n, observation_space, action_space)
         self.closed = False
 
+    def _send(self, message: Callable[[int], tuple[str, Any]], workers: Sequence[int] | None = None) -> None:
+        """``message(w)`` to each of ``workers`` (all by default), the in-process group last."""
+        for w in self._order:
+            if workers is None or w in workers:
+                self.remotes[w].send(message(w))
+
+    def _recv(self, w: int) -> Any:
+        remote = self.remotes[w]
+        return remote.recv() if isinstance(remote, _InProcessGroup) else _recv(remote, self.spin_s)
+
     def _call(self, name: str, indices: VecEnvIndices, *args: Any, **kwargs: Any) -> list[Any]:
-        """``DummyVecEnv.<name>(*args, indices=<local>, **kwargs)`` on the workers holding ``indices``,
+        """``DummyVecEnv.<name>(*args, indices=<local>, **kwargs)`` on the groups holding ``indices``,
         results in the order of ``indices``."""
         idx = list(self._get_indices(indices))
-        asked = []
-        for w, group in enumerate(self.groups):
-            local = [group.index(i) for i in idx if i in group]
-            if local:
-                self.remotes[w].send(("call", (name, args, {**kwargs, "indices": local})))
-                asked.append((w, local))
+        local = {w: [group.index(i) for i in idx if i in group] for w, group in enumerate(self.groups)}
+        asked = [w for w in range(len(self.groups)) if local[w]]
+        self._send(lambda w: ("call", (name, args, {**kwargs, "indices": local[w]})), asked)
         out: dict[int, Any] = {}
-        for w, local in asked:
-            values = self.remotes[w].recv()
-            for j, value in zip(local, [None] * len(local) if values is None else values):  # set_attr: None
+        for w in asked:
+            values = self._recv(w)
+            for j, value in zip(local[w], [None] * len(local[w]) if values is None else values):  # set_attr: None
                 out[self.groups[w][j]] = value
         return [out[i] for i in idx]
 
     def reset(self) -> VecEnvObs:
-        for remote, group in zip(self.remotes, self.groups):
-            remote.send(("reset", ([self._seeds[i] for i in group], [self._options[i] for i in group])))
-        replies = [remote.recv() for remote in self.remotes]
+        self._send(
+            lambda w: ("reset", ([self._seeds[i] for i in self.groups[w]], [self._options[i] for i in self.groups[w]]))
+        )
+        replies = [self._recv(w) for w in range(len(self.groups))]
         self.reset_infos = [info for _, infos in replies for info in infos]
         self._reset_seeds()
         self._reset_options()
@@ -206,27 +275,24 @@ class GroupedSubprocVecEnv(VecEnv):
 
     def step_async(self, actions: np.ndarray) -> None:
         actions = np.asarray(actions)
-        for remote, group in zip(self.remotes, self.groups):
-            remote.send(("step", actions[group[0] : group[-1] + 1]))
+        self._send(lambda w: ("step", actions[self.groups[w][0] : self.groups[w][-1] + 1]))
 
     def step_wait(self) -> VecEnvStepReturn:
-        replies = [remote.recv() for remote in self.remotes]
+        replies = [self._recv(w) for w in range(len(self.groups))]
         obs, rewards, dones, infos = zip(*replies)
         return _concat(list(obs)), np.concatenate(rewards), np.concatenate(dones), [i for part in infos for i in part]
 
     def close(self) -> None:
         if self.closed:
             return
-        for remote in self.remotes:
-            remote.send(("close", None))
+        self._send(lambda w: ("close", None))
         for process in self.processes:
             process.join()
         self.closed = True
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        for remote in self.remotes:
-            remote.send(("call", ("get_images", (), {})))
-        return [image for remote in self.remotes for image in remote.recv()]
+        self._send(lambda w: ("call", ("get_images", (), {})))
+        return [image for w in range(len(self.groups)) for image in self._recv(w)]
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return self._call("get_attr", indices, attr_name)

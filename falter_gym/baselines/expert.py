@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import count_body_points, mark_ray_stretches
+from falter_gym.baselines.kernels import count_body_points, mark_ray_stretches, rays_meet_known
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -629,11 +629,7 @@ class FalterExpert:
             if len(near):
                 # Samples along the ray up to the clamped point, closer than a map cell apart.
                 n_samples = int(math.ceil(cam.min_depth / (0.9 * omap.resolution)))
-                fractions = np.arange(1, n_samples + 1) / n_samples
-                ray = (pts[near, None, :] * fractions[None, :, None] + off) @ tilt.T  # (N, S, 3)
-                cells = omap.to_cell(p + rotate_z(ray[..., :2], memory.yaw))
-                cells = np.clip(cells, 0, omap.size - 1)
-                walls = omap.known[cells[..., 0], cells[..., 1]].any(axis=1)
+                walls = rays_meet_known(pts[near], off, tilt, p, memory.yaw, omap.known, omap.resolution, n_samples)
                 if walls.any():
                     body = np.delete(body, near[walls], axis=0)
         count_body_points(omap, body, p, memory.yaw, height, 0.15, cam.ceiling - 0.15)

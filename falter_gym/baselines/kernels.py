@@ -170,3 +170,84 @@ def count_body_points(
         np.asarray(omap.band_centres, float),
         float(omap.band_half),
     )
+
+
+def rays_meet_known_reference(
+    points: np.ndarray,
+    offset: np.ndarray,
+    tilt: np.ndarray,
+    origin: np.ndarray,
+    yaw: float,
+    known: np.ndarray,
+    resolution: float,
+    n_samples: int,
+) -> np.ndarray:
+    """Which camera rays meet a known cell before their point: ``(N,)`` bool.
+
+    Args:
+        points: ``(N, 3)`` points in the camera frame [m] (each pixel's ray up to its reading).
+        offset: ``(3,)`` camera position in the copter's body frame [m].
+        tilt: ``(3, 3)`` body-to-yaw-frame rotation (roll, pitch).
+        origin: ``(2,)`` copter position in the map frame [m]; ``yaw`` [rad] its heading.
+        known: ``(n, n)`` bool floor-map cells, cell ``(row, col)`` as in ``ObstacleMap``; samples off the
+            map are clipped to its edge.
+        resolution: cell edge [m].
+        n_samples: samples per ray at ``k / n_samples`` of the point, ``k = 1..n_samples``.
+    """
+    fractions = np.arange(1, n_samples + 1) / n_samples
+    ray = (points[:, None, :] * fractions[None, :, None] + offset) @ tilt.T  # (N, S, 3)
+    xy = np.asarray(origin, float) + rotate_z(ray[..., :2], yaw)
+    n = known.shape[0]
+    cells = np.clip(np.floor(xy[..., ::-1] / resolution).astype(np.int64) + n // 2, 0, n - 1)
+    return known[cells[..., 0], cells[..., 1]].any(axis=1)
+
+
+@_jit
+def _nb_rays_meet(points, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
+    n = known.shape[0]
+    half = n // 2
+    out = np.zeros(points.shape[0], np.bool_)
+    for i in range(points.shape[0]):
+        for k in range(1, n_samples + 1):
+            f = k / n_samples
+            q0 = points[i, 0] * f + offset[0]
+            q1 = points[i, 1] * f + offset[1]
+            q2 = points[i, 2] * f + offset[2]
+            x = q0 * tilt[0, 0] + q1 * tilt[0, 1] + q2 * tilt[0, 2]
+            y = q0 * tilt[1, 0] + q1 * tilt[1, 1] + q2 * tilt[1, 2]
+            wx = ox + (c * x - s * y)
+            wy = oy + (s * x + c * y)
+            row = min(max(int(np.floor(wy / resolution)) + half, 0), n - 1)
+            col = min(max(int(np.floor(wx / resolution)) + half, 0), n - 1)
+            if known[row, col]:
+                out[i] = True
+                break
+    return out
+
+
+def rays_meet_known(
+    points: np.ndarray,
+    offset: np.ndarray,
+    tilt: np.ndarray,
+    origin: np.ndarray,
+    yaw: float,
+    known: np.ndarray,
+    resolution: float,
+    n_samples: int,
+) -> np.ndarray:
+    """:func:`rays_meet_known_reference`, compiled: one loop over the samples, stopping at a ray's first
+    known cell (the tilt product summed in index order; tested equal to the reference)."""
+    if not HAVE_NUMBA or len(points) == 0:  # pragma: no cover - numba is a dependency
+        return rays_meet_known_reference(points, offset, tilt, origin, yaw, known, resolution, n_samples)
+    return _nb_rays_meet(
+        np.ascontiguousarray(points, dtype=float),
+        np.asarray(offset, float),
+        np.ascontiguousarray(tilt, dtype=float),
+        float(origin[0]),
+        float(origin[1]),
+        math.cos(yaw),
+        math.sin(yaw),
+        np.ascontiguousarray(known, dtype=np.bool_),
+        float(resolution),
+        int(n_samples),
+    )
