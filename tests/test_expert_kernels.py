@@ -1,38 +1,39 @@
-"""The expert's compiled seen-space marking equals its numpy reference (falter_gym.baselines.kernels)."""
+"""The expert's compiled loops equal their numpy references (falter_gym.baselines.kernels)."""
 
 import numpy as np
 import pytest
 
-from falter_gym.baselines.kernels import mark_ray_stretches, mark_ray_stretches_reference
+from falter_gym.baselines.kernels import mark_band_rays, mark_band_rays_reference
 from falter_gym.planning.obstacle_map import ObstacleMap
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_compiled_marking_marks_the_same_cells_as_the_reference(seed: int) -> None:
     rng = np.random.default_rng(seed)
-    bands, rays, n = 3, 200, 40
-    rays_xy = rng.normal(size=(rays, 2))
-    t_lo = rng.uniform(-0.5, 2.0, size=(bands, rays))
-    t_hi = t_lo + rng.uniform(-0.5, 2.5, size=(bands, rays))  # some stretches empty
-    t_hi[0, :10] = np.inf  # level rays inside a band: open-ended
-    t_lo[1, :10] = np.inf  # and never inside one
-    steps = np.arange(0.0, 3.0 + 1e-9, 0.1)
+    n, steps = 40, np.arange(0.0, 3.0 + 1e-9, 0.1)
+    rays = rng.normal(size=(200, 3))
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    rays[:20, 2] = 0.0  # level rays: inside the band they start in, never inside the others
+    reach = rng.uniform(0.9, 3.0, 200).astype(np.float32)  # the expert's readings are float32
+    lo = np.array([[-1.1], [-0.25], [0.4]])  # band bottoms relative to the camera [m]
+    hi = lo + 0.5
     origin, offset = rng.uniform(-1.0, 1.0, 2), np.array([0.25, -0.02])
     yaw = float(rng.uniform(-np.pi, np.pi))
-    fast, slow = np.zeros((bands, n, n), bool), np.zeros((bands, n, n), bool)
-    mark_ray_stretches(fast, origin, offset, rays_xy, t_lo, t_hi, steps, yaw, 0.1)
-    mark_ray_stretches_reference(slow, origin, offset, rays_xy, t_lo, t_hi, steps, yaw, 0.1)
-    assert slow.sum() > 100  # the case is not trivial: many cells, some rays leave the map
+    fast, slow = np.zeros((3, n, n), bool), np.zeros((3, n, n), bool)
+    mark_band_rays(fast, origin, offset, rays, reach, lo, hi, 0.1, steps, yaw, 0.1)
+    mark_band_rays_reference(slow, origin, offset, rays, reach, lo, hi, 0.1, steps, yaw, 0.1)
+    assert slow.sum() > 100 and slow.sum(axis=(1, 2)).min() > 0  # many cells, in every band
     np.testing.assert_array_equal(fast, slow)
 
 
-def test_a_level_ray_marks_the_cells_it_crosses() -> None:
-    """Hand-computed: one ray along +x from the origin, yaw 0, 1 m stretch -> cells x = 0.0 .. 1.0."""
-    seen = np.zeros((1, 10, 10), bool)
+@pytest.mark.parametrize("mark", [mark_band_rays, mark_band_rays_reference], ids=["compiled", "reference"])
+def test_a_level_ray_marks_the_cells_it_crosses(mark) -> None:  # type: ignore[no-untyped-def]
+    """Hand-computed: one level ray along +x from the origin, yaw 0, reading 1.1 m, stretches ending 0.1 m
+    before it -> x = 0.0 .. 1.0 in the band around the camera, nothing in a band above it."""
+    seen = np.zeros((2, 10, 10), bool)
     steps = np.arange(0.0, 3.0 + 1e-9, 0.1)
-    mark_ray_stretches(
-        seen, np.zeros(2), np.zeros(2), np.array([[1.0, 0.0]]), np.array([[0.0]]), np.array([[1.0]]), steps, 0.0, 0.2
-    )
+    lo, hi = np.array([[-0.25], [0.3]]), np.array([[0.25], [0.8]])
+    mark(seen, np.zeros(2), np.zeros(2), np.array([[1.0, 0.0, 0.0]]), np.array([1.1]), lo, hi, 0.1, steps, 0.0, 0.2)
     # cells of 0.2 m, the grid's centre cell is 5: x in [0, 1.0] covers columns 5..10 -> 5..9 on the map
     assert seen[0, 5].nonzero()[0].tolist() == [5, 6, 7, 8, 9]
     assert seen.sum() == 5

@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import count_body_points, mark_ray_stretches, rays_meet_known
+from falter_gym.baselines.kernels import count_body_points, mark_band_rays, rays_meet_known
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -661,16 +661,8 @@ class FalterExpert:
         # All bands at once: band k's stretch of each ray is where its height lies in [lo_k, hi_k].
         centres = self._band_column
         lo, hi = centres - c.band_half - hc, centres + c.band_half - hc  # (bands, 1)
-        s = rays[None, :, 2]
-        flat = np.abs(s) < 1e-9
-        level = (lo <= 0) & (hi >= 0)  # a level ray stays inside the band it starts in
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t1, t2 = lo / s, hi / s
-        t_lo = np.where(flat, np.where(level, 0.0, np.inf), np.minimum(t1, t2))
-        t_hi = np.where(flat, np.where(level, np.inf, -np.inf), np.maximum(t1, t2))
-        t_lo, t_hi = np.maximum(t_lo, 0.0), np.minimum(t_hi, reach[None, :] - c.map_resolution)
         assert omap.seen is not None
-        mark_ray_stretches(omap.seen, p, off, rays[:, :2], t_lo, t_hi, steps, memory.yaw, omap.resolution)
+        mark_band_rays(omap.seen, p, off, rays, reach, lo, hi, c.map_resolution, steps, memory.yaw, omap.resolution)
         disc = p + self._own_disc
         for k, zc in enumerate(c.band_centres):  # only the bands the copter's body sweeps at this height
             if abs(zc - height) <= c.band_half:

@@ -5,9 +5,11 @@ cells and bands (:meth:`ObstacleMap.add_points`) in one loop, with the same floa
 its reference :func:`count_body_points_reference`.
 
 The expert marks, every frame, the floor cells that each sub-sampled camera ray looked through in each
-height band (tens of thousands of sample points). The numpy reference builds every sample point; the
-numba loop walks the same samples with the same floating-point operations in the same order, so both
-mark *identical* cells (``tests/test_expert_kernels.py``). Without numba the reference is used.
+height band (tens of thousands of sample points): ``mark_band_rays``. The numpy reference computes each
+ray's stretch inside each band and builds every sample point; the numba loop walks the same samples with
+the same floating-point operations in the same order, so both mark *identical* cells
+(``tests/test_expert_kernels.py``). ``rays_meet_known`` tests which rays cross a known wall before their
+point (the expert's ``map_skip_near``). Without numba the references are used.
 """
 
 from __future__ import annotations
@@ -59,62 +61,6 @@ def mark_ray_stretches_reference(
     n = seen.shape[1]
     ok = (row >= 0) & (col >= 0) & (row < n) & (col < n)
     seen[bi[ok], row[ok], col[ok]] = True
-
-
-@_jit
-def _nb_mark(seen, ox, oy, fx, fy, rx, ry, t_lo, t_hi, steps, c, s, resolution):  # type: ignore[no-untyped-def]
-    bands, rays = t_lo.shape
-    n = seen.shape[1]
-    half = n // 2
-    for b in range(bands):
-        for r in range(rays):
-            lo, hi = t_lo[b, r], t_hi[b, r]
-            for t in steps:
-                if t > hi:
-                    break
-                if t < lo:
-                    continue
-                x = rx[r] * t + fx
-                y = ry[r] * t + fy
-                wx = ox + (c * x - s * y)
-                wy = oy + (s * x + c * y)
-                row = int(np.floor(wy / resolution)) + half
-                col = int(np.floor(wx / resolution)) + half
-                if 0 <= row < n and 0 <= col < n:
-                    seen[b, row, col] = True
-
-
-def mark_ray_stretches(
-    seen: np.ndarray,
-    origin: np.ndarray,
-    offset: np.ndarray,
-    rays_xy: np.ndarray,
-    t_lo: np.ndarray,
-    t_hi: np.ndarray,
-    steps: np.ndarray,
-    yaw: float,
-    resolution: float,
-) -> None:
-    """Exactly :func:`mark_ray_stretches_reference` (same cells), compiled; ``steps`` must ascend."""
-    if not HAVE_NUMBA:  # pragma: no cover
-        mark_ray_stretches_reference(seen, origin, offset, rays_xy, t_lo, t_hi, steps, yaw, resolution)
-        return
-    rays = np.asarray(rays_xy, float)
-    _nb_mark(
-        seen,
-        float(origin[0]),
-        float(origin[1]),
-        float(offset[0]),
-        float(offset[1]),
-        np.ascontiguousarray(rays[:, 0]),
-        np.ascontiguousarray(rays[:, 1]),
-        np.ascontiguousarray(t_lo, dtype=float),
-        np.ascontiguousarray(t_hi, dtype=float),
-        np.ascontiguousarray(steps, dtype=float),
-        math.cos(yaw),
-        math.sin(yaw),
-        float(resolution),
-    )
 
 
 def count_body_points_reference(
@@ -250,4 +196,109 @@ def rays_meet_known(
         np.ascontiguousarray(known, dtype=np.bool_),
         float(resolution),
         int(n_samples),
+    )
+
+
+def band_stretches(
+    rays_z: np.ndarray, reach: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The range ``[t_lo, t_hi]`` [m] of each ray inside each height band, ``(bands, R)`` each.
+
+    Args:
+        rays_z: ``(R,)`` vertical component of each ray per metre of range.
+        reach: ``(R,)`` each ray's reading [m]; a stretch ends ``margin`` [m] before it.
+        lo, hi: ``(bands, 1)`` band bottoms and tops relative to the camera's height [m].
+    A level ray (``|rays_z| < 1e-9``) stays inside the band it starts in, and outside the others."""
+    s = rays_z[None, :]
+    flat = np.abs(s) < 1e-9
+    level = (lo <= 0) & (hi >= 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = lo / s, hi / s
+    t_lo = np.where(flat, np.where(level, 0.0, np.inf), np.minimum(t1, t2))
+    t_hi = np.where(flat, np.where(level, np.inf, -np.inf), np.maximum(t1, t2))
+    return np.maximum(t_lo, 0.0), np.minimum(t_hi, reach[None, :] - margin)
+
+
+def mark_band_rays_reference(
+    seen: np.ndarray,
+    origin: np.ndarray,
+    offset: np.ndarray,
+    rays: np.ndarray,
+    reach: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    margin: float,
+    steps: np.ndarray,
+    yaw: float,
+    resolution: float,
+) -> None:
+    """:func:`band_stretches` of ``rays`` ``(R, 3)`` (yaw frame, per metre), then
+    :func:`mark_ray_stretches_reference` along them."""
+    t_lo, t_hi = band_stretches(rays[:, 2], reach, lo, hi, margin)
+    mark_ray_stretches_reference(seen, origin, offset, rays[:, :2], t_lo, t_hi, steps, yaw, resolution)
+
+
+@_jit
+def _nb_mark_bands(seen, ox, oy, fx, fy, rays, t_end, lo, hi, steps, c, s, resolution):  # type: ignore[no-untyped-def]
+    n = seen.shape[1]
+    half = n // 2
+    for b in range(lo.shape[0]):
+        level = lo[b] <= 0 and hi[b] >= 0
+        for r in range(rays.shape[0]):
+            rz = rays[r, 2]
+            if abs(rz) < 1e-9:
+                t_lo, t_hi = (0.0, np.inf) if level else (np.inf, -np.inf)
+            else:
+                t1, t2 = lo[b] / rz, hi[b] / rz
+                t_lo, t_hi = min(t1, t2), max(t1, t2)
+            t_lo = max(t_lo, 0.0)
+            t_hi = min(t_hi, t_end[r])
+            rx, ry = rays[r, 0], rays[r, 1]
+            for t in steps:
+                if t > t_hi:
+                    break
+                if t < t_lo:
+                    continue
+                x = rx * t + fx
+                y = ry * t + fy
+                wx = ox + (c * x - s * y)
+                wy = oy + (s * x + c * y)
+                row = int(np.floor(wy / resolution)) + half
+                col = int(np.floor(wx / resolution)) + half
+                if 0 <= row < n and 0 <= col < n:
+                    seen[b, row, col] = True
+
+
+def mark_band_rays(
+    seen: np.ndarray,
+    origin: np.ndarray,
+    offset: np.ndarray,
+    rays: np.ndarray,
+    reach: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    margin: float,
+    steps: np.ndarray,
+    yaw: float,
+    resolution: float,
+) -> None:
+    """Exactly :func:`mark_band_rays_reference` (same cells), the stretches and the marking in one
+    compiled loop; ``steps`` must ascend."""
+    if not HAVE_NUMBA:  # pragma: no cover
+        mark_band_rays_reference(seen, origin, offset, rays, reach, lo, hi, margin, steps, yaw, resolution)
+        return
+    _nb_mark_bands(
+        seen,
+        float(origin[0]),
+        float(origin[1]),
+        float(offset[0]),
+        float(offset[1]),
+        np.ascontiguousarray(rays, dtype=float),
+        np.ascontiguousarray(reach - margin, dtype=float),  # in reach's dtype, as the reference
+        np.ascontiguousarray(np.ravel(lo), dtype=float),
+        np.ascontiguousarray(np.ravel(hi), dtype=float),
+        np.ascontiguousarray(steps, dtype=float),
+        math.cos(yaw),
+        math.sin(yaw),
+        float(resolution),
     )
