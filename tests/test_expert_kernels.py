@@ -85,3 +85,34 @@ def test_compiled_ray_wall_test_equals_the_reference(yaw: float) -> None:
     fast, slow = rays_meet_known(*args), rays_meet_known_reference(*args)
     assert 100 < slow.sum() < len(points) - 100  # both answers occur
     np.testing.assert_array_equal(fast, slow)
+
+
+@pytest.mark.parametrize("skip_near", [0.900001, None])
+def test_compiled_frame_mapping_equals_the_reference(skip_near: float | None) -> None:
+    """One frame's pixels placed, wall-tested and counted in one compiled pass: the same points returned and
+    the same counts as the numpy reference (float32 readings, some at the clamped minimum, some off the map)."""
+    from falter_gym.baselines.kernels import map_frame_points, map_frame_points_reference
+
+    rng = np.random.default_rng(11)
+    rays = np.dstack([rng.uniform(-0.6, 0.6, (24, 32)), rng.uniform(-0.4, 0.4, (24, 32)), np.ones((24, 32))])
+    rays = rays[:, :, [2, 0, 1]]  # x forward, as the expert's camera-frame rays
+    depth = rng.uniform(0.9, 3.0, (24, 32)).astype(np.float32)
+    depth[:, :8] = np.float32(0.9)  # clamped pixels
+    mask = rng.random((24, 32)) < 0.7
+    maps = [ObstacleMap.empty(8.0, 0.1, (0.75, 1.5, 2.25), 0.25) for _ in range(3)]
+    for m in maps:
+        m.known = np.zeros(m.counts.shape[1:], bool)
+        m.known[:, 45:47] = True  # a wall 0.5-0.7 m ahead along +x
+    args = (np.array([0.1, 0.0, 0.05]), _tilt_matrix(0.05, -0.1), np.array([0.02, 0.3]), 0.2, 1.4, 0.15, 2.85)
+    fast = map_frame_points(maps[0], rays, depth, mask, *args, skip_near, 10)
+    slow = map_frame_points_reference(maps[1], rays, depth, mask, *args, skip_near, 10)
+    np.testing.assert_array_equal(fast, slow)
+    np.testing.assert_array_equal(maps[0].counts, maps[1].counts)
+    map_frame_points_reference(maps[2], rays, depth, mask, *args, None, 10)  # every point counted
+    total, kept = maps[2].counts.sum(), maps[1].counts.sum()
+    assert total > 200 and (kept < total if skip_near else kept == total)  # the wall test drops some
+
+
+def _tilt_matrix(roll: float, pitch: float) -> np.ndarray:
+    cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
+    return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])

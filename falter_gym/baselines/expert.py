@@ -19,7 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import count_body_points, mark_band_rays, rays_meet_known
+from falter_gym.baselines.kernels import map_frame_points, mark_band_rays
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -615,25 +615,17 @@ class FalterExpert:
         passing under or over it), and every pixel counts for the current frame's tube checks (the
         returned points)."""
         cam = self.camera
-        mask = binary > 0
-        pts = self.map_rays[mask] * depth[mask][:, None]
-        if len(pts) == 0:
-            return pts
-        off = np.asarray(cam.camera_offset, float)
-        tilt = _tilt(roll, pitch)
-        body = (pts + off) @ tilt.T
         omap = memory.obstacles
         assert omap is not None
-        if self.cfg.map_skip_near and omap.known is not None:
-            near = np.flatnonzero(depth[mask] <= cam.min_depth + 1e-6)
-            if len(near):
-                # Samples along the ray up to the clamped point, closer than a map cell apart.
-                n_samples = int(math.ceil(cam.min_depth / (0.9 * omap.resolution)))
-                walls = rays_meet_known(pts[near], off, tilt, p, memory.yaw, omap.known, omap.resolution, n_samples)
-                if walls.any():
-                    body = np.delete(body, near[walls], axis=0)
-        count_body_points(omap, body, p, memory.yaw, height, 0.15, cam.ceiling - 0.15)
-        return pts
+        off = np.asarray(cam.camera_offset, float)
+        skip_near = cam.min_depth + 1e-6 if self.cfg.map_skip_near else None
+        # Samples along a min-depth pixel's ray up to its clamped point, closer than a map cell apart.
+        n_samples = int(math.ceil(cam.min_depth / (0.9 * omap.resolution)))
+        z_lo, z_hi = 0.15, cam.ceiling - 0.15
+        return map_frame_points(
+            omap, self.map_rays, depth, binary > 0, off, _tilt(roll, pitch), p, memory.yaw, height, z_lo, z_hi,
+            skip_near, n_samples,
+        )  # fmt: skip
 
     def _mark_seen(
         self,

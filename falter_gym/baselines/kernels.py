@@ -149,25 +149,33 @@ def rays_meet_known_reference(
 
 
 @_jit
-def _nb_rays_meet(points, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
+def _nb_ray_meets(p0, p1, p2, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
+    """Whether the camera-frame ray to ``(p0, p1, p2)`` meets a known cell (one ray of :func:`rays_meet_known`)."""
     n = known.shape[0]
     half = n // 2
+    for k in range(1, n_samples + 1):
+        f = k / n_samples
+        q0 = p0 * f + offset[0]
+        q1 = p1 * f + offset[1]
+        q2 = p2 * f + offset[2]
+        x = q0 * tilt[0, 0] + q1 * tilt[0, 1] + q2 * tilt[0, 2]
+        y = q0 * tilt[1, 0] + q1 * tilt[1, 1] + q2 * tilt[1, 2]
+        wx = ox + (c * x - s * y)
+        wy = oy + (s * x + c * y)
+        row = min(max(int(np.floor(wy / resolution)) + half, 0), n - 1)
+        col = min(max(int(np.floor(wx / resolution)) + half, 0), n - 1)
+        if known[row, col]:
+            return True
+    return False
+
+
+@_jit
+def _nb_rays_meet(points, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
     out = np.zeros(points.shape[0], np.bool_)
     for i in range(points.shape[0]):
-        for k in range(1, n_samples + 1):
-            f = k / n_samples
-            q0 = points[i, 0] * f + offset[0]
-            q1 = points[i, 1] * f + offset[1]
-            q2 = points[i, 2] * f + offset[2]
-            x = q0 * tilt[0, 0] + q1 * tilt[0, 1] + q2 * tilt[0, 2]
-            y = q0 * tilt[1, 0] + q1 * tilt[1, 1] + q2 * tilt[1, 2]
-            wx = ox + (c * x - s * y)
-            wy = oy + (s * x + c * y)
-            row = min(max(int(np.floor(wy / resolution)) + half, 0), n - 1)
-            col = min(max(int(np.floor(wx / resolution)) + half, 0), n - 1)
-            if known[row, col]:
-                out[i] = True
-                break
+        out[i] = _nb_ray_meets(
+            points[i, 0], points[i, 1], points[i, 2], offset, tilt, ox, oy, c, s, known, resolution, n_samples
+        )
     return out
 
 
@@ -301,4 +309,135 @@ def mark_band_rays(
         math.cos(yaw),
         math.sin(yaw),
         float(resolution),
+    )
+
+
+def map_frame_points_reference(
+    omap: ObstacleMap,
+    rays: np.ndarray,
+    depth: np.ndarray,
+    mask: np.ndarray,
+    offset: np.ndarray,
+    tilt: np.ndarray,
+    origin: np.ndarray,
+    yaw: float,
+    height: float,
+    z_lo: float,
+    z_hi: float,
+    skip_near: float | None,
+    n_samples: int,
+) -> np.ndarray:
+    """One frame's obstacle points into ``omap``; returns them in the camera frame ``(N, 3)`` [m].
+
+    Args:
+        rays: ``(..., 3)`` camera-frame rays per metre of z-depth, one per pixel; ``depth`` the pixels'
+            readings [m] and ``mask`` the obstacle pixels, both of the rays' leading shape.
+        offset, tilt: camera position in the body frame [m] and the body-to-yaw-frame rotation.
+        origin, yaw, height: the copter in the map frame [m], [rad], [m].
+        z_lo, z_hi: points not strictly between these heights [m] (floor, ceiling) are not counted.
+        skip_near: with a known floor map, a pixel reading at most this [m] (the clamped minimum) is not
+            counted when its ray meets a known cell first (:func:`rays_meet_known`); ``None``: no test.
+        n_samples: samples per ray of that test.
+    """
+    pts = rays[mask] * depth[mask][:, None]
+    if len(pts) == 0:
+        return pts
+    body = (pts + offset) @ tilt.T
+    if skip_near is not None and omap.known is not None:
+        near = np.flatnonzero(depth[mask] <= skip_near)
+        if len(near):
+            walls = rays_meet_known_reference(
+                pts[near], offset, tilt, origin, yaw, omap.known, omap.resolution, n_samples
+            )
+            if walls.any():
+                body = np.delete(body, near[walls], axis=0)
+    count_body_points_reference(omap, body, origin, yaw, height, z_lo, z_hi)
+    return pts
+
+
+@_jit
+def _nb_frame_points(  # type: ignore[no-untyped-def]
+    rays, depth, mask, offset, tilt, skip, near_depth, known, n_samples,
+    counts, ox, oy, c, s, height, z_lo, z_hi, resolution, centres, band_half,
+):  # fmt: skip
+    n_pts = 0
+    for i in range(depth.shape[0]):
+        if mask[i]:
+            n_pts += 1
+    pts = np.empty((n_pts, 3))
+    n = counts.shape[1]
+    half = n // 2
+    k = 0
+    for i in range(depth.shape[0]):
+        if not mask[i]:
+            continue
+        d = depth[i]
+        p0, p1, p2 = rays[i, 0] * d, rays[i, 1] * d, rays[i, 2] * d
+        pts[k, 0], pts[k, 1], pts[k, 2] = p0, p1, p2
+        k += 1
+        if skip and d <= near_depth:
+            if _nb_ray_meets(p0, p1, p2, offset, tilt, ox, oy, c, s, known, resolution, n_samples):
+                continue
+        q0, q1, q2 = p0 + offset[0], p1 + offset[1], p2 + offset[2]
+        x = q0 * tilt[0, 0] + q1 * tilt[0, 1] + q2 * tilt[0, 2]
+        y = q0 * tilt[1, 0] + q1 * tilt[1, 1] + q2 * tilt[1, 2]
+        z = height + (q0 * tilt[2, 0] + q1 * tilt[2, 1] + q2 * tilt[2, 2])
+        if not (z > z_lo and z < z_hi):
+            continue
+        wx = ox + (c * x - s * y)
+        wy = oy + (s * x + c * y)
+        r = int(np.floor(wy / resolution)) + half
+        col = int(np.floor(wx / resolution)) + half
+        if r < 0 or col < 0 or r >= n or col >= n:
+            continue
+        for b in range(centres.shape[0]):
+            if abs(z - centres[b]) <= band_half:
+                counts[b, r, col] += 1
+    return pts
+
+
+def map_frame_points(
+    omap: ObstacleMap,
+    rays: np.ndarray,
+    depth: np.ndarray,
+    mask: np.ndarray,
+    offset: np.ndarray,
+    tilt: np.ndarray,
+    origin: np.ndarray,
+    yaw: float,
+    height: float,
+    z_lo: float,
+    z_hi: float,
+    skip_near: float | None,
+    n_samples: int,
+) -> np.ndarray:
+    """:func:`map_frame_points_reference` in one compiled pass over the pixels (the tilt product summed in
+    index order; tested equal to the reference)."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        return map_frame_points_reference(
+            omap, rays, depth, mask, offset, tilt, origin, yaw, height, z_lo, z_hi, skip_near, n_samples
+        )
+    skip = skip_near is not None and omap.known is not None
+    known = omap.known if skip else np.zeros((1, 1), np.bool_)
+    return _nb_frame_points(
+        np.ascontiguousarray(rays, dtype=float).reshape(-1, 3),
+        np.ascontiguousarray(depth).reshape(-1),
+        np.ascontiguousarray(mask, dtype=np.bool_).reshape(-1),
+        np.asarray(offset, float),
+        np.ascontiguousarray(tilt, dtype=float),
+        skip,
+        float(depth.dtype.type(skip_near)) if skip else 0.0,  # compared in depth's dtype, as the reference
+        known,
+        int(n_samples),
+        omap.counts,
+        float(origin[0]),
+        float(origin[1]),
+        math.cos(yaw),
+        math.sin(yaw),
+        float(height),
+        float(z_lo),
+        float(z_hi),
+        float(omap.resolution),
+        np.asarray(omap.band_centres, float),
+        float(omap.band_half),
     )
