@@ -39,23 +39,6 @@ def test_a_level_ray_marks_the_cells_it_crosses(mark) -> None:  # type: ignore[n
     assert seen.sum() == 5
 
 
-@pytest.mark.parametrize("yaw", [0.0, 0.7, -2.9])
-def test_compiled_body_point_counts_equal_the_reference(yaw: float) -> None:
-    """Placing and counting yaw-frame points in one compiled loop gives ObstacleMap.add_points' counts of
-    the same points placed with numpy (floor and ceiling points left out, some off the map)."""
-    from falter_gym.baselines.kernels import count_body_points, count_body_points_reference
-
-    rng = np.random.default_rng(4)
-    body = np.column_stack([rng.uniform(-2.5, 2.5, (3000, 2)), rng.uniform(-1.5, 1.5, 3000)])
-    body[:50] = body[50:100]  # repeated points: several hits per cell
-    fast, slow = (ObstacleMap.empty(4.0, 0.1, (1.5, 0.7, 2.3), 0.25) for _ in range(2))
-    origin = np.array([0.33, -0.41])
-    count_body_points(fast, body, origin, yaw, 1.4, 0.15, 2.85)
-    count_body_points_reference(slow, body, origin, yaw, 1.4, 0.15, 2.85)
-    assert slow.counts.max() >= 2 and slow.counts.sum() > 500
-    np.testing.assert_array_equal(fast.counts, slow.counts)
-
-
 def test_one_point_to_cell_equals_the_batch_conversion() -> None:
     """The single-point fast path of ObstacleMap.to_cell gives the batch path's cells, cell edges included."""
     omap = ObstacleMap.empty(64.0, 0.1, (1.5,), 0.25)

@@ -1,15 +1,15 @@
 """Compiled inner loops of the expert's mapping planner, each beside its numpy reference.
 
-``count_body_points`` places obstacle points (yaw rotation, height window) and counts them into their
-cells and bands (:meth:`ObstacleMap.add_points`) in one loop, with the same floating-point operations as
-its reference :func:`count_body_points_reference`.
+``map_frame_points`` places a frame's obstacle pixels (camera frame -> tilt -> yaw rotation, height
+window) and counts them into their cells and bands (:meth:`ObstacleMap.add_points`) in one pass, leaving
+out min-depth pixels whose ray crosses a known wall first (``rays_meet_known``, the expert's
+``map_skip_near``); its reference :func:`map_frame_points_reference` does the same with numpy.
 
 The expert marks, every frame, the floor cells that each sub-sampled camera ray looked through in each
 height band (tens of thousands of sample points): ``mark_band_rays``. The numpy reference computes each
 ray's stretch inside each band and builds every sample point; the numba loop walks the same samples with
 the same floating-point operations in the same order, so both mark *identical* cells
-(``tests/test_expert_kernels.py``). ``rays_meet_known`` tests which rays cross a known wall before their
-point (the expert's ``map_skip_near``). Without numba the references are used.
+(``tests/test_expert_kernels.py``). Without numba the references are used.
 """
 
 from __future__ import annotations
@@ -73,49 +73,6 @@ def count_body_points_reference(
     z = height + body[:, 2]
     keep = (z > z_lo) & (z < z_hi)
     omap.add_points(np.column_stack([xy[keep], z[keep]]))
-
-
-@_jit
-def _nb_count_body(counts, body, ox, oy, c, s, height, z_lo, z_hi, resolution, centres, band_half):  # type: ignore[no-untyped-def]
-    n = counts.shape[1]
-    half = n // 2
-    for i in range(body.shape[0]):
-        z = height + body[i, 2]
-        if not (z > z_lo and z < z_hi):
-            continue
-        x, y = body[i, 0], body[i, 1]
-        wx = ox + (c * x - s * y)
-        wy = oy + (s * x + c * y)
-        r = int(np.floor(wy / resolution)) + half
-        col = int(np.floor(wx / resolution)) + half
-        if r < 0 or col < 0 or r >= n or col >= n:
-            continue
-        for k in range(centres.shape[0]):
-            if abs(z - centres[k]) <= band_half:
-                counts[k, r, col] += 1
-
-
-def count_body_points(
-    omap: ObstacleMap, body: np.ndarray, origin: np.ndarray, yaw: float, height: float, z_lo: float, z_hi: float
-) -> None:
-    """Exactly :func:`count_body_points_reference` (the same counts), compiled."""
-    if not HAVE_NUMBA or len(body) == 0:  # pragma: no cover - numba is a dependency
-        count_body_points_reference(omap, body, origin, yaw, height, z_lo, z_hi)
-        return
-    _nb_count_body(
-        omap.counts,
-        np.ascontiguousarray(body, dtype=float),
-        float(origin[0]),
-        float(origin[1]),
-        math.cos(yaw),
-        math.sin(yaw),
-        float(height),
-        float(z_lo),
-        float(z_hi),
-        float(omap.resolution),
-        np.asarray(omap.band_centres, float),
-        float(omap.band_half),
-    )
 
 
 def rays_meet_known_reference(
