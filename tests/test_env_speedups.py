@@ -41,6 +41,30 @@ def test_compiled_astar_and_simplify_match_the_reference():
     assert found > 30
 
 
+def test_free_cells_share_a_component_label_exactly_when_astar_joins_them():
+    """gridsearch.components (4-connected free regions) predicts A*'s success: diagonal moves may not cut
+    corners, so they never join regions that orthogonal moves do not. Grids at the percolation density
+    give many of both answers; a diagonal pair of free cells between two occupied ones is not joined."""
+    rng = np.random.default_rng(5)
+    joined = apart = 0
+    for _ in range(200):
+        rows, cols = rng.integers(3, 40, 2)
+        occ = rng.random((rows, cols)) < rng.uniform(0.3, 0.5)
+        labels = gridsearch.components(occ)
+        assert (labels[occ] == 0).all() and (labels[~occ] > 0).all()
+        free = np.argwhere(~occ)
+        if len(free) < 2:
+            continue
+        a, b = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
+        same = labels[a] == labels[b]
+        assert (gridsearch.astar(occ, a, b) is not None) == same
+        joined, apart = joined + same, apart + (not same)
+    assert joined > 30 and apart > 30
+    corner = np.array([[False, True], [True, False]])
+    labels = gridsearch.components(corner)
+    assert labels[0, 0] != labels[1, 1] and gridsearch.astar(corner, (0, 0), (1, 1)) is None
+
+
 def test_compiled_line_of_sight_matches_the_reference_on_every_segment():
     rng = np.random.default_rng(1)
     occ = rng.random((14, 17)) < 0.15

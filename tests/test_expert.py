@@ -53,6 +53,26 @@ def test_expert_is_deterministic():
     assert np.abs(a).max() <= 1.0 and np.abs(a[:, 0]).max() > 0.1  # it flies
 
 
+def test_ruling_out_disconnected_searches_changes_no_action(monkeypatch):
+    """The planner skips band A* searches whose start and goal lie in different free regions
+    (_FrameCache.connected); asking A* every time instead gives the same actions (an episode with
+    detours, where such searches occur)."""
+    from falter_gym.baselines import expert as expert_module
+
+    real, answers = expert_module._FrameCache.connected, []
+
+    def counted(self, grid, a, b):  # noqa: ANN001, ANN202
+        answers.append(real(self, grid, a, b))
+        return answers[-1]
+
+    monkeypatch.setattr(expert_module._FrameCache, "connected", counted)
+    fast = _actions(1_000_001, 150)
+    monkeypatch.setattr(expert_module._FrameCache, "connected", lambda self, grid, a, b: True)
+    slow = _actions(1_000_001, 150)
+    assert answers.count(False) > 20  # searches were skipped
+    assert fast.shape == slow.shape and np.array_equal(fast, slow)
+
+
 def test_predict_single_and_batch_agree():
     env = gym.make("falter_gym/Rooms-v0")
     expert = FalterExpert.from_env(env)

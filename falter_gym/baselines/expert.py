@@ -255,6 +255,16 @@ class _FrameCache:
     walls: np.ndarray | None = None
     """The window's known walls, grown by one cell (:meth:`FalterExpert._known_window`)."""
     windows: dict[tuple[int, int, bool], tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    labels: dict[int, np.ndarray] = field(default_factory=dict)
+    """:func:`gridsearch.components` of the frame's (read-only, cached) grids, by ``id``."""
+
+    def connected(self, grid: np.ndarray, a: tuple[int, ...], b: tuple[int, ...]) -> bool:
+        """False when no path joins cells ``a`` and ``b`` of the frame's ``grid`` (then ``astar`` finds
+        none); True when one does or when either cell is occupied (``astar`` decides)."""
+        labels = self.labels.get(id(grid))
+        if labels is None:
+            labels = self.labels[id(grid)] = gridsearch.components(grid)
+        return bool(labels[a] == labels[b] or labels[a] == 0 or labels[b] == 0)
 
     def window(
         self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, min_hits: int, unseen_blocks: bool = False
@@ -1023,6 +1033,8 @@ class FalterExpert:
                     return omap.to_xy(np.asarray(chain) + lo)
         if gridsearch.line_of_sight(grid, start, goal_cell):
             cells = [start, goal_cell]
+        elif not frame.connected(grid, start, goal_cell):
+            return None  # what both searches below would return, without expanding the start's region
         else:
             found = None
             if side:

@@ -18,6 +18,7 @@ Without numba the functions fall back to the ``planning`` references.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from falter_gym.jit import HAVE_NUMBA
@@ -271,3 +272,14 @@ def line_of_sight(occupancy: np.ndarray, a: Cell, b: Cell) -> bool:
     if not HAVE_NUMBA:  # pragma: no cover
         return _los_reference(occ, a, b)
     return bool(_nb_line_of_sight(np.ascontiguousarray(occ), int(a[0]), int(a[1]), int(b[0]), int(b[1])))
+
+
+def components(occupancy: np.ndarray) -> np.ndarray:
+    """Labels ``(rows, cols)`` int32 of the 4-connected regions of free cells (occupied cells: 0).
+
+    :func:`astar` moves diagonally only between two free orthogonal neighbours (no corner cutting), so
+    any diagonal move is two orthogonal ones: a path between two free cells exists exactly when they
+    carry the same label. A search doomed to fail (it expands the start's whole region first) is ruled
+    out by one lookup; one labelling (OpenCV) costs about as much as one such search."""
+    free = np.ascontiguousarray(~np.asarray(occupancy, dtype=bool)).view(np.uint8)
+    return cv2.connectedComponents(free, connectivity=4, ltype=cv2.CV_32S)[1]
