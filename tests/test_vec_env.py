@@ -113,5 +113,13 @@ def test_make_vec_env_grouped_and_bad_name() -> None:
         assert venv.reset()["depth"].shape == (4, 1, 48, 64)
     finally:
         venv.close()
-    with pytest.raises(ValueError, match="allowed values: subproc, inline, grouped, dummy"):
+    venv = make_vec_env(spec, 4, "train", 0, "spin")
+    try:
+        assert isinstance(venv, GroupedSubprocVecEnv)
+        if len(venv.groups) > 1:  # several cores: the first share steps in this process, the pipes polled
+            assert len(venv.processes) == len(venv.groups) - 1 and venv.spin_s > 0
+        assert venv.reset()["depth"].shape == (4, 1, 48, 64)
+    finally:
+        venv.close()
+    with pytest.raises(ValueError, match="allowed values: subproc, inline, grouped, spin, dummy"):
         make_vec_env(spec, 2, "train", 0, "threads")

@@ -1,6 +1,7 @@
 # The measured result of the agents issue: expert, random, BC, DAgger (three training seeds: IQM over
 # them), PPO from scratch, PPO fine-tuned from DAgger and DAgger with the expert's obstacle memory as a
-# second image, on the same 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
+# second image, and DAgger with 5x the episodes (configs/agents/dagger_long.yaml, 30 min), on the same
+# 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
 # dagger+ppo is the fine-tuning run's 150k-step checkpoint: on 30 validation worlds (test-split seeds
 # 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.20 success, against 0.10 at
 # 50k, 0.17 at 100k and 0.23 for the DAgger model it started from.
@@ -19,7 +20,8 @@ policies:
   - {name: ppo, policy: runs/ppo/model.zip}
   - {name: dagger+ppo, policy: runs/ppo_finetune/checkpoints/rl_model_150000_steps.zip}
   - {name: dagger memory map, policy: runs/dagger_map/model.zip}   # policy.memory_map=48
-training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger_map]
+  - {name: dagger long, policy: runs/dagger_long/model.zip}   # 200 expert + 12 x 100 learner episodes
+training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger_map, runs/dagger_long]
 workers: 2
 videos: false
 trajectory_episodes: 4

@@ -13,7 +13,7 @@ from falter_gym import ENV_IDS
 from falter_gym.config import ConfigError, build, load_yaml, merge, nested, param, resolve_preset
 
 ALGOS = ("ppo", "sac", "td3")
-VEC_ENVS = ("subproc", "inline", "grouped", "dummy")
+VEC_ENVS = ("subproc", "inline", "grouped", "spin", "dummy")
 IMITATION_METHODS = ("bc", "dagger")
 SPLITS = ("train", "test")
 #: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
@@ -119,7 +119,8 @@ class TrainConfig:
         "subproc",
         "VecEnv class for training (subproc: SB3's SubprocVecEnv; inline: env 0 in this process, stepped "
         "while the others step; grouped: the envs split over one process per CPU core, each stepping its share "
-        "in turn; dummy: all in this process)",
+        "in turn; spin: grouped, with this process stepping the first share and both sides polling the pipe "
+        "instead of sleeping; dummy: all in this process)",
         choices=VEC_ENVS,
     )
     total_timesteps: int = param(200_000, "env steps to train for (all envs together)", low=1)

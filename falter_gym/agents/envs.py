@@ -71,6 +71,10 @@ def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | No
     return init
 
 
+SPIN_S = 0.005
+"""[s] how long ``vec_env: spin`` polls a pipe before sleeping: longer than a step plus a policy call."""
+
+
 def make_vec_env(
     spec: EnvSpec,
     n_envs: int,
@@ -90,7 +94,10 @@ def make_vec_env(
         return SubprocVecEnv(fns, start_method="forkserver")
     if vec_env == "inline" and n_envs > 1:
         return InlineSubprocVecEnv(fns, start_method="forkserver")
-    if vec_env == "grouped" and n_envs > 1:
+    if vec_env in ("grouped", "spin") and n_envs > 1:
         workers = min(n_envs, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
-        return GroupedSubprocVecEnv(fns, n_workers=workers, start_method="forkserver")
+        spin = vec_env == "spin" and workers > 1
+        return GroupedSubprocVecEnv(
+            fns, n_workers=workers, start_method="forkserver", inline=spin, spin_s=SPIN_S if spin else 0.0
+        )
     return DummyVecEnv(fns)
