@@ -14,7 +14,10 @@ same as ``SubprocVecEnv``'s for the same env functions and seeds: each env is st
 envs one after another in a ``DummyVecEnv``: one round trip per worker and step carries several env
 steps, so the round trip's cost is shared by them. Each env is stepped by ``DummyVecEnv`` (auto-reset,
 ``terminal_observation``, ``TimeLimit.truncated`` as SB3 sets them); results equal a ``DummyVecEnv`` of
-the same env functions, with rewards in float32 like its buffer.
+the same env functions, with rewards in float32 like its buffer. With ``inline=True`` the first group
+steps in the calling process (sent to last, so it steps while the workers step theirs); with ``spin_s``
+both sides poll the pipe for that long before sleeping in ``recv``, which on a small VM saves the late
+wake-up of a sleeping process (``vec_env: spin`` in training configs: both, one process per core).
 """
 
 from __future__ import annotations
