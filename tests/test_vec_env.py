@@ -26,9 +26,19 @@ def _run(venv, steps: int = 70) -> list:
     rng = np.random.default_rng(0)
     for _ in range(steps):
         obs, reward, done, info = venv.step(rng.uniform(-1, 1, (venv.num_envs, 4)).astype(np.float32))
-        out.append((obs, reward, done, [i["position"].tolist() for i in info]))
+        # per env: its position, the truncation flag and the final observation SB3's VecEnvs add
+        out.append((obs, reward, done, [_info_fields(i) for i in info]))
     venv.close()
     return out
+
+
+def _info_fields(info: dict) -> tuple:
+    final = info.get("terminal_observation")
+    return (
+        info["position"].tolist(),
+        info["TimeLimit.truncated"],
+        None if final is None else (final["depth"].tobytes(), final["state"].tobytes()),
+    )
 
 
 def _same_runs(got: list, ref: list, exact_rewards_from: int) -> int:

@@ -37,6 +37,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvObs,
     VecEnvStepReturn,
 )
+from stable_baselines3.common.vec_env.util import dict_to_obs
 
 
 def _concat(parts: list[Any]) -> Any:
@@ -151,13 +152,31 @@ def _serve(venv: DummyVecEnv, cmd: str, data: Any) -> Any:
     raise NotImplementedError(f"GroupedSubprocVecEnv worker: unknown command {cmd!r}")
 
 
+class _WorkerDummyVecEnv(DummyVecEnv):
+    """``DummyVecEnv`` for a worker process, whose replies are pickled (a copy) on their way out: its
+    step returns the observation buffers and the envs' info dicts themselves, without the copy and
+    ``deepcopy`` that ``DummyVecEnv`` makes for callers in its own process. The loop is SB3's."""
+
+    def step_wait(self) -> VecEnvStepReturn:
+        for i in range(self.num_envs):
+            obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = self.envs[i].step(self.actions[i])
+            self.buf_dones[i] = terminated or truncated
+            self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
+            if self.buf_dones[i]:
+                self.buf_infos[i]["terminal_observation"] = obs
+                obs, self.reset_infos[i] = self.envs[i].reset()
+            self._save_obs(i, obs)
+        obs_out = dict_to_obs(self.observation_space, self.buf_obs)
+        return obs_out, self.buf_rews, self.buf_dones, list(self.buf_infos)
+
+
 def _group_worker(
     remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper, spin_s: float = 0.0
 ) -> None:
     """A :class:`GroupedSubprocVecEnv` worker: a ``DummyVecEnv`` of its env functions, answering
     :func:`_serve`'s messages until ``close``."""
     parent_remote.close()
-    venv = DummyVecEnv(env_fns.var)
+    venv = _WorkerDummyVecEnv(env_fns.var)
     try:
         while True:
             cmd, data = _recv(remote, spin_s)
