@@ -20,7 +20,7 @@ policies:
   - {name: ppo, policy: runs/ppo/model.zip}
   - {name: dagger+ppo, policy: runs/ppo_finetune/checkpoints/rl_model_150000_steps.zip}
   - {name: dagger memory map, policy: runs/dagger_map/model.zip}   # policy.memory_map=48
-  - {name: dagger long, policy: runs/dagger_long/model.zip}   # 200 expert + 12 x 100 learner episodes
+  - {name: dagger long, policy: runs/dagger_long/model.zip, other_seeds: [runs/dagger_long_s1/model.zip]}   # 200 expert + 12 x 100 learner episodes
 training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger_map, runs/dagger_long]
 workers: 2
 videos: false
