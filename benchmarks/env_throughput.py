@@ -155,27 +155,35 @@ def bench_depth(
     return out
 
 
+def physics_step(base: gym.Env, v: tuple[float, float, float], w: float) -> bool:
+    """One agent step's physics, exactly ``FalterEnv.step``'s inner loop: ``n_substeps`` x (controller +
+    forces + contact test + ``stepSimulation``) toward velocity ``v`` [m/s] and yaw rate ``w`` [rad/s];
+    returns whether it ended touching a primitive."""
+    copter, scene, c, body = base.copter, base.scene, base.client, base.copter.body_id
+    for _ in range(base.n_substeps):
+        pos = copter.apply_step(v, w)
+        touching = scene.touching(body, pos)
+        pb.stepSimulation(physicsClientId=c)
+        if touching:
+            return True
+    return False
+
+
 def bench_physics(env: gym.Env, n_agent_steps: int, seed: int) -> tuple[list[float], list[float]]:
     """Time [ms] of one agent step's physics alone: ``n_substeps`` x (controller + forces + contact test +
     stepSimulation), exactly the env's inner loop, and bare ``stepSimulation`` x ``n_substeps``.
     Commands are random hover-ish set-points; the copter is re-placed at the start when it leaves."""
     base = env.unwrapped
     env.reset(seed=seed)
-    copter, scene, c = base.copter, base.scene, base.client
+    copter, c = base.copter, base.client
     start, yaw = tuple(base.world.start), base.world.start_yaw
     rng = np.random.default_rng(seed)
     full, bare = [], []
     for _ in range(n_agent_steps):
         v = tuple(float(x) for x in rng.uniform(-0.5, 0.5, 3))
         w = float(rng.uniform(-0.5, 0.5))
-        body = copter.body_id
         t0 = time.perf_counter()
-        for _ in range(base.n_substeps):
-            pos = copter.apply_step(v, w)
-            touching = scene.touching(body, pos)
-            pb.stepSimulation(physicsClientId=c)
-            if touching:
-                break
+        touching = physics_step(base, v, w)
         t1 = time.perf_counter()
         for _ in range(base.n_substeps):
             pb.stepSimulation(physicsClientId=c)
@@ -195,7 +203,7 @@ def bench_physics_episodes(env: gym.Env, n_agent_steps: int, seed: int) -> list[
     while hovering at the start it rarely does: this is the physics of the env's own workload."""
     base = env.unwrapped
     cfg = base.cfg
-    copter, scene, c = base.copter, base.scene, base.client
+    copter, c = base.copter, base.client
     out: list[float] = []
     records: list[tuple] = []
 
@@ -205,12 +213,7 @@ def bench_physics_episodes(env: gym.Env, n_agent_steps: int, seed: int) -> list[
             pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=c)
             pb.resetBaseVelocity(body, lin, ang, physicsClientId=c)
             t0 = time.perf_counter()
-            for _ in range(base.n_substeps):
-                p = copter.apply_step(v, w)
-                touching = scene.touching(body, p)
-                pb.stepSimulation(physicsClientId=c)
-                if touching:
-                    break
+            physics_step(base, v, w)
             out.append((time.perf_counter() - t0) * 1e3)
         records.clear()
 

@@ -50,26 +50,6 @@ def test_one_point_to_cell_equals_the_batch_conversion() -> None:
     assert omap.to_cell(np.array([0.0, -0.05])).tolist() == [319, 320]
 
 
-@pytest.mark.parametrize("yaw", [0.0, 1.1, -2.4])
-def test_compiled_ray_wall_test_equals_the_reference(yaw: float) -> None:
-    """Which min-depth rays meet a known wall cell before their point (the expert's map_skip_near test):
-    the compiled loop, which stops at a ray's first wall, answers as the numpy reference that samples all."""
-    from falter_gym.baselines.kernels import rays_meet_known, rays_meet_known_reference
-
-    rng = np.random.default_rng(7)
-    known = np.zeros((40, 40), bool)
-    known[20:23, :] = True  # a wall 0.0-0.3 m north of the origin
-    known[:, 30] = True
-    points = np.column_stack([rng.uniform(-0.6, 0.6, (2000, 2)), rng.uniform(0.2, 0.9, 2000)])
-    roll, pitch = 0.08, -0.12
-    cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
-    tilt = np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
-    args = (points, np.array([0.1, 0.0, 0.05]), tilt, np.array([0.03, -0.26]), yaw, known, 0.1, 10)
-    fast, slow = rays_meet_known(*args), rays_meet_known_reference(*args)
-    assert 100 < slow.sum() < len(points) - 100  # both answers occur
-    np.testing.assert_array_equal(fast, slow)
-
-
 @pytest.mark.parametrize("skip_near", [0.900001, None])
 def test_compiled_frame_mapping_equals_the_reference(skip_near: float | None) -> None:
     """One frame's pixels placed, wall-tested and counted in one compiled pass: the same points returned and

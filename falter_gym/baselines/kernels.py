@@ -2,7 +2,7 @@
 
 ``map_frame_points`` places a frame's obstacle pixels (camera frame -> tilt -> yaw rotation, height
 window) and counts them into their cells and bands (:meth:`ObstacleMap.add_points`) in one pass, leaving
-out min-depth pixels whose ray crosses a known wall first (``rays_meet_known``, the expert's
+out min-depth pixels whose ray crosses a known wall first (``rays_meet_known_reference``, the expert's
 ``map_skip_near``); its reference :func:`map_frame_points_reference` does the same with numpy.
 
 The expert marks, every frame, the floor cells that each sub-sampled camera ray looked through in each
@@ -107,7 +107,8 @@ def rays_meet_known_reference(
 
 @_jit
 def _nb_ray_meets(p0, p1, p2, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
-    """Whether the camera-frame ray to ``(p0, p1, p2)`` meets a known cell (one ray of :func:`rays_meet_known`)."""
+    """Whether the camera-frame ray to ``(p0, p1, p2)`` meets a known cell: one ray of
+    :func:`rays_meet_known_reference` (the tilt product summed in index order), stopping at its first."""
     n = known.shape[0]
     half = n // 2
     for k in range(1, n_samples + 1):
@@ -124,44 +125,6 @@ def _nb_ray_meets(p0, p1, p2, offset, tilt, ox, oy, c, s, known, resolution, n_s
         if known[row, col]:
             return True
     return False
-
-
-@_jit
-def _nb_rays_meet(points, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
-    out = np.zeros(points.shape[0], np.bool_)
-    for i in range(points.shape[0]):
-        out[i] = _nb_ray_meets(
-            points[i, 0], points[i, 1], points[i, 2], offset, tilt, ox, oy, c, s, known, resolution, n_samples
-        )
-    return out
-
-
-def rays_meet_known(
-    points: np.ndarray,
-    offset: np.ndarray,
-    tilt: np.ndarray,
-    origin: np.ndarray,
-    yaw: float,
-    known: np.ndarray,
-    resolution: float,
-    n_samples: int,
-) -> np.ndarray:
-    """:func:`rays_meet_known_reference`, compiled: one loop over the samples, stopping at a ray's first
-    known cell (the tilt product summed in index order; tested equal to the reference)."""
-    if not HAVE_NUMBA or len(points) == 0:  # pragma: no cover - numba is a dependency
-        return rays_meet_known_reference(points, offset, tilt, origin, yaw, known, resolution, n_samples)
-    return _nb_rays_meet(
-        np.ascontiguousarray(points, dtype=float),
-        np.asarray(offset, float),
-        np.ascontiguousarray(tilt, dtype=float),
-        float(origin[0]),
-        float(origin[1]),
-        math.cos(yaw),
-        math.sin(yaw),
-        np.ascontiguousarray(known, dtype=np.bool_),
-        float(resolution),
-        int(n_samples),
-    )
 
 
 def band_stretches(
@@ -293,7 +256,7 @@ def map_frame_points_reference(
         origin, yaw, height: the copter in the map frame [m], [rad], [m].
         z_lo, z_hi: points not strictly between these heights [m] (floor, ceiling) are not counted.
         skip_near: with a known floor map, a pixel reading at most this [m] (the clamped minimum) is not
-            counted when its ray meets a known cell first (:func:`rays_meet_known`); ``None``: no test.
+            counted when its ray meets a known cell first (:func:`rays_meet_known_reference`); ``None``: no test.
         n_samples: samples per ray of that test.
     """
     pts = rays[mask] * depth[mask][:, None]
