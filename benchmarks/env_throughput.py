@@ -51,12 +51,16 @@ import statistics  # noqa: E402
 import time  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from importlib.metadata import version  # noqa: E402
+from typing import TYPE_CHECKING  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 import pybullet as pb  # noqa: E402
 
 import falter_gym  # noqa: E402,F401  (registers the ids)
+
+if TYPE_CHECKING:  # stable_baselines3 (torch) is imported by the VecEnv rows only
+    from stable_baselines3.common.vec_env import VecEnv
 
 ENV_ID = "falter_gym/Rooms-v0"
 SPIN_S = 0.005  # [s] pipe polling of the grouped-spin rows: longer than a step plus the caller's work
@@ -287,16 +291,22 @@ def bench_subproc(n_envs: int, n_steps: int, seed: int, kind: str = "subproc", n
         venv = GroupedSubprocVecEnv(fns, n_workers, inline=True, spin_s=SPIN_S)
     else:
         venv = {"subproc": SubprocVecEnv, "inline": InlineSubprocVecEnv}[kind](fns)
+    return vec_rate(venv, n_steps, seed)
+
+
+def vec_rate(venv: VecEnv, n_steps: int, seed: int) -> float:
+    """Total agent steps/s of ``venv`` over ``n_steps`` VecEnv steps of random actions (auto-resets
+    included), after 50 warm-up steps (numba caches loaded, first worlds built); closes ``venv``."""
     try:
         venv.seed(seed)
         venv.reset()
-        actions = random_actions(n_steps * n_envs, seed).reshape(n_steps, n_envs, 4)
-        for a in actions[:50]:  # warm-up: numba caches loaded, first worlds built
+        actions = random_actions(n_steps * venv.num_envs, seed).reshape(n_steps, venv.num_envs, 4)
+        for a in actions[:50]:
             venv.step(a)
         t0 = time.perf_counter()
         for a in actions[50:]:
             venv.step(a)
-        return (n_steps - 50) * n_envs / (time.perf_counter() - t0)
+        return (n_steps - 50) * venv.num_envs / (time.perf_counter() - t0)
     finally:
         venv.close()
 
@@ -342,19 +352,7 @@ def bench_dummy(n_envs: int, n_steps: int, seed: int) -> float:
     grouped worker's share without IPC, so its ratio to one env shows what n envs cost each other."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    venv = DummyVecEnv([_make_rooms] * n_envs)
-    try:
-        venv.seed(seed)
-        venv.reset()
-        actions = random_actions(n_steps * n_envs, seed).reshape(n_steps, n_envs, 4)
-        for a in actions[:50]:
-            venv.step(a)
-        t0 = time.perf_counter()
-        for a in actions[50:]:
-            venv.step(a)
-        return (n_steps - 50) * n_envs / (time.perf_counter() - t0)
-    finally:
-        venv.close()
+    return vec_rate(DummyVecEnv([_make_rooms] * n_envs), n_steps, seed)
 
 
 def _independent_worker(core: int, n_steps: int, seed: int, go, out) -> None:  # type: ignore[no-untyped-def]

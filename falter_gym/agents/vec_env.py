@@ -208,9 +208,6 @@ class _InProcessGroup:
         reply, self._reply = self._reply, None
         return reply
 
-    def poll(self) -> bool:
-        return True
-
 
 class GroupedSubprocVecEnv(VecEnv):
     """``env_fns`` split into ``n_workers`` contiguous groups, each group a ``DummyVecEnv`` in one process.

@@ -334,6 +334,9 @@ class FalterExpert:
         self._seen_rays = self.map_rays[::2, ::2].reshape(-1, 3)
         self._seen_steps = np.arange(0.0, camera.max_depth + 1e-9, self.cfg.map_resolution)
         self._band_column = np.asarray(self.cfg.band_centres, float)[:, None]
+        self._camera_offset = np.asarray(camera.camera_offset, float)
+        # Samples along a min-depth pixel's ray up to its clamped point, closer than a map cell apart.
+        self._near_samples = int(math.ceil(camera.min_depth / (0.9 * self.cfg.map_resolution)))
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, ...]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -602,8 +605,9 @@ class FalterExpert:
         binary = remove_small_blobs(binary_depth(depth, far_m=cam.max_depth, near_m=cam.min_depth), min_area)
         height, roll, pitch = float(state[_HEIGHT]), float(state[_ROLL]), float(state[_PITCH])
         p = self._localise(state, memory)
-        pts = self._map_points(depth, binary, p, height, memory, roll, pitch)
-        self._mark_seen(depth, p, height, memory, roll, pitch)
+        tilt = _tilt(roll, pitch)
+        pts = self._map_points(depth, binary, p, height, memory, tilt)
+        self._mark_seen(depth, p, height, memory, tilt)
         return p, binary, pts
 
     def _map_points(
@@ -613,10 +617,10 @@ class FalterExpert:
         p: np.ndarray,
         height: float,
         memory: ExpertMemory,
-        roll: float,
-        pitch: float,
+        tilt: np.ndarray,
     ) -> np.ndarray:
-        """Add this frame's obstacle pixels to the memory; returns them in the camera frame ``(N, 3)``.
+        """Add this frame's obstacle pixels to the memory (``tilt``: the copter's roll and pitch as
+        :func:`_tilt`); returns them in the camera frame ``(N, 3)``.
 
         A pixel reading the sensor's minimum depth sees an obstacle nearer than that (DESIGN.md: clamped
         to 0.9 m), so its point at 0.9 m lies behind the obstacle. With ``map_skip_near`` such a pixel is
@@ -627,14 +631,11 @@ class FalterExpert:
         cam = self.camera
         omap = memory.obstacles
         assert omap is not None
-        off = np.asarray(cam.camera_offset, float)
         skip_near = cam.min_depth + 1e-6 if self.cfg.map_skip_near else None
-        # Samples along a min-depth pixel's ray up to its clamped point, closer than a map cell apart.
-        n_samples = int(math.ceil(cam.min_depth / (0.9 * omap.resolution)))
         z_lo, z_hi = 0.15, cam.ceiling - 0.15
         return map_frame_points(
-            omap, self.map_rays, depth, binary > 0, off, _tilt(roll, pitch), p, memory.yaw, height, z_lo, z_hi,
-            skip_near, n_samples,
+            omap, self.map_rays, depth, binary > 0, self._camera_offset, tilt, p, memory.yaw, height, z_lo, z_hi,
+            skip_near, self._near_samples,
         )  # fmt: skip
 
     def _mark_seen(
@@ -643,20 +644,18 @@ class FalterExpert:
         p: np.ndarray,
         height: float,
         memory: ExpertMemory,
-        roll: float = 0.0,
-        pitch: float = 0.0,
+        tilt: np.ndarray,
     ) -> None:
         """Mark, per height band, the floor cells the camera looked through: each (sub-sampled) pixel's ray,
-        tilted by the copter's ``roll`` and ``pitch`` [rad], observes a band over the stretch where the ray's
+        tilted by the copter's roll and pitch (``tilt``, as :func:`_tilt`), observes a band over the stretch where the ray's
         height lies inside it, up to its reading. Plus the copter's own disc in the bands its body occupies
         (not in the band of an obstacle it flies under)."""
-        cam, c = self.camera, self.cfg
+        c = self.cfg
         omap = memory.obstacles
         assert omap is not None
-        tilt = _tilt(roll, pitch)
         rays = self._seen_rays @ tilt.T
         reach = depth[::2, ::2].reshape(-1)
-        cam_body = tilt @ np.asarray(cam.camera_offset, float)
+        cam_body = tilt @ self._camera_offset
         hc = height + cam_body[2]
         steps = self._seen_steps
         off = cam_body[:2]
