@@ -287,3 +287,29 @@ def test_frame_stacked_imitation_trains_loads_and_keeps_its_stack_in_the_recurre
     env.close()
     with pytest.raises(ConfigError, match="frame_stack"):
         train(train_cfg(tmp_path, name="ppo3", policy={**SMALL_NET, "frame_stack": 3}))
+
+
+def test_ensemble_acts_with_its_members_mean_and_sums_their_training(tmp_path: Path) -> None:
+    from falter_gym.agents.compare import training_info
+    from falter_gym.agents.policies import EnsemblePolicy, load_policy
+
+    small = {"total_timesteps": 64, "checkpoint_freq": 0, "ppo": {"n_steps": 32, "batch_size": 32}}
+    paths = [str(train(train_cfg(tmp_path, name=f"m{k}", seed=k, **small))) for k in range(2)]
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    ensemble = load_policy("ensemble:" + ",".join(paths), env)
+    assert isinstance(ensemble, EnsemblePolicy) and len(ensemble.members) == 2
+    obs, _ = env.reset(seed=1_000_000)
+    batch = {k: np.stack([v, v]) for k, v in obs.items()}
+    members = [SB3Policy.load(p, env).predict(batch)[0] for p in paths]
+    assert not np.allclose(members[0], members[1])  # two seeds: two different policies
+    action, state = ensemble.predict(batch)
+    np.testing.assert_allclose(action, (members[0] + members[1]) / 2, rtol=1e-6)
+    assert action.dtype == np.float32 and isinstance(state, tuple) and len(state) == 2
+    info = training_info("ensemble:" + ",".join(paths))
+    walls = [json.loads((Path(p).parent / "train_summary.json").read_text())["wall_time_s"] for p in paths]
+    assert info is not None and info["wall_time_s"] == pytest.approx(sum(walls))
+    with pytest.raises(ModelFileError, match="at least 2 model paths"):
+        load_policy(f"ensemble:{paths[0]}", env)
+    with pytest.raises(ModelFileError, match="does not exist"):
+        load_policy(f"ensemble:{paths[0]},{tmp_path / 'missing.zip'}", env)
+    env.close()

@@ -133,3 +133,39 @@ def test_make_vec_env_grouped_and_bad_name() -> None:
         venv.close()
     with pytest.raises(ValueError, match="allowed values: subproc, inline, grouped, spin, dummy"):
         make_vec_env(spec, 2, "train", 0, "threads")
+
+
+def test_grouped_handles_plain_box_observations_and_frees_its_shared_block() -> None:
+    """An unstructured (Box) observation and a Discrete action space pass the shared buffers like a
+    DummyVecEnv's, auto-resets included; closing unlinks the shared-memory block."""
+    from multiprocessing import shared_memory
+
+    def cartpole() -> gym.Env:
+        return gym.make("CartPole-v1")
+
+    def run(venv) -> list:
+        venv.seed(3)
+        out = [venv.reset().copy()]
+        rng = np.random.default_rng(1)
+        for _ in range(60):
+            obs, reward, done, info = venv.step(rng.integers(0, 2, venv.num_envs))
+            finals = [i.get("terminal_observation") for i in info]
+            out.append((obs, reward, done, [None if f is None else f.tolist() for f in finals]))
+        return out
+
+    ref = run(DummyVecEnv([cartpole] * 3))
+    venv = GroupedSubprocVecEnv([cartpole] * 3, n_workers=2, start_method="forkserver", inline=True)
+    name = venv.buffers.shm.name
+    got = run(venv)
+    venv.close()
+    np.testing.assert_array_equal(got[0], ref[0])
+    dones = 0
+    for (o1, r1, d1, f1), (o2, r2, d2, f2) in zip(got[1:], ref[1:]):
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        np.testing.assert_array_equal(d1, d2)
+        assert f1 == f2
+        dones += int(d1.sum())
+    assert dones >= 3  # CartPole episodes under random actions end within 60 steps
+    with pytest.raises(FileNotFoundError):
+        shared_memory.SharedMemory(name=name)

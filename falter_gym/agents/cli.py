@@ -80,7 +80,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     im.set_defaults(func=cmd_imitate)
 
     ev = sub.add_parser("evaluate", help="evaluate one policy on held-out episodes (the code path of compare)")
-    ev.add_argument("--policy", required=True, help="expert, expert:<preset>, random, or PATH.zip")
+    ev.add_argument(
+        "--policy",
+        required=True,
+        help="expert, expert:<preset>, random, PATH.zip, or ensemble:A.zip,B.zip (mean action)",
+    )
     ev.add_argument("--env", default="falter_gym/Rooms-v0", choices=sorted(falter_gym.ENV_IDS))
     ev.add_argument("--config", default="default", help="env preset or YAML path")
     ev.add_argument("--split", default="test", choices=SPLITS)

@@ -21,6 +21,7 @@ from falter_gym.agents.config import CompareConfig  # noqa: E402
 from falter_gym.agents.envs import make_env  # noqa: E402
 from falter_gym.agents.evaluation import evaluate, record_video, split_seeds  # noqa: E402
 from falter_gym.agents.metrics import METRICS, EpisodeResult, iqm_ci, summarise  # noqa: E402
+from falter_gym.agents.policies import ENSEMBLE_PREFIX, ensemble_paths  # noqa: E402
 from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
 from falter_gym.envs.primitives import Kind  # noqa: E402
 from falter_gym.envs.world import rasterize  # noqa: E402
@@ -42,7 +43,18 @@ _PLOT_METRICS = ("success", "spl", "collision")
 
 def training_info(policy: str) -> dict[str, Any] | None:
     """The ``train_summary.json`` of a model's run folder (training wall time, timesteps), if any; for a
-    checkpoint, the whole run's (an upper bound on the time to reach it)."""
+    checkpoint, the whole run's (an upper bound on the time to reach it); for an ensemble, the sum of
+    its members' times."""
+    if policy.startswith(ENSEMBLE_PREFIX):
+        members = [training_info(path) for path in ensemble_paths(policy)]
+        if any(m is None for m in members):
+            return None
+        return {
+            "algo": "ensemble",
+            "timesteps": sum(int(m.get("timesteps", 0)) for m in members),
+            "wall_time_s": sum(m.get("wall_time_s", 0.0) + m.get("init_wall_time_s", 0.0) for m in members),
+            "note": f"the sum of its {len(members)} members' training",
+        }
     if not policy.endswith(".zip"):
         return None
     model = Path(policy)

@@ -213,8 +213,45 @@ class SB3Policy:
         return action, carry
 
 
+#: Policy spec prefix of an :class:`EnsemblePolicy`: ``ensemble:A.zip,B.zip``.
+ENSEMBLE_PREFIX = "ensemble:"
+
+
+class EnsemblePolicy:
+    """The mean action of several saved models (say, the training seeds of one config), each fed the
+    same observation; the recurrent ``state`` is the tuple of the members' states."""
+
+    def __init__(self, members: list[SB3Policy]) -> None:
+        if len(members) < 2:
+            raise ValueError(f"EnsemblePolicy needs at least 2 models, got {len(members)}")
+        self.members = members
+
+    def predict(
+        self,
+        observation: dict[str, np.ndarray],
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        states = state if isinstance(state, tuple) and len(state) == len(self.members) else (None,) * len(self.members)
+        outs = [m.predict(observation, s, episode_start, deterministic) for m, s in zip(self.members, states)]
+        actions = np.mean([np.asarray(a, np.float64) for a, _ in outs], axis=0).astype(np.float32)
+        return actions, tuple(s for _, s in outs)
+
+
+def ensemble_paths(spec: str) -> list[str]:
+    """The model paths of an ``ensemble:A.zip,B.zip[,...]`` policy spec (at least two)."""
+    paths = [p.strip() for p in spec.removeprefix(ENSEMBLE_PREFIX).split(",") if p.strip()]
+    if len(paths) < 2:
+        raise ModelFileError(f"policy {spec!r}: an ensemble needs at least 2 model paths: ensemble:A.zip,B.zip")
+    return paths
+
+
 def load_policy(spec: str, env: gym.Env, seed: int = 0) -> Policy:
-    """``expert`` / ``expert:<preset>`` (configs/expert), ``random``, or a path to an SB3 ``.zip``."""
+    """``expert`` / ``expert:<preset>`` (configs/expert), ``random``, a path to an SB3 ``.zip``, or
+    ``ensemble:A.zip,B.zip[,...]`` (:class:`EnsemblePolicy`: the models' mean action)."""
+    if spec.startswith(ENSEMBLE_PREFIX):
+        return EnsemblePolicy([SB3Policy.load(path, env) for path in ensemble_paths(spec)])
     if spec == "random":
         return RandomPolicy(env.action_space, seed)
     if spec == "expert" or spec.startswith("expert:"):
@@ -223,4 +260,6 @@ def load_policy(spec: str, env: gym.Env, seed: int = 0) -> Policy:
         return FalterExpert.from_env(env, spec.partition(":")[2] or "default")
     if spec.endswith(".zip") or Path(spec).exists():
         return SB3Policy.load(spec, env)
-    raise ModelFileError(f"policy {spec!r}: allowed values: expert, expert:<preset>, random, or a path to a .zip")
+    raise ModelFileError(
+        f"policy {spec!r}: allowed values: expert, expert:<preset>, random, a path to a .zip, or ensemble:A.zip,B.zip"
+    )

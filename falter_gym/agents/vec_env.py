@@ -11,10 +11,12 @@ same as ``SubprocVecEnv``'s for the same env functions and seeds: each env is st
 0's reward passes ``DummyVecEnv``'s float32 buffer, so it is rounded to float32.
 
 :class:`GroupedSubprocVecEnv`: ``n_envs`` envs in ``n_workers`` processes, each stepping its share of the
-envs one after another in a ``DummyVecEnv``: one round trip per worker and step carries several env
-steps, so the round trip's cost is shared by them. Each env is stepped by ``DummyVecEnv`` (auto-reset,
+envs one after another: one round trip per worker and step carries several env steps, so the round
+trip's cost is shared by them. Each env is stepped by ``DummyVecEnv``'s rules (auto-reset,
 ``terminal_observation``, ``TimeLimit.truncated`` as SB3 sets them); results equal a ``DummyVecEnv`` of
-the same env functions, with rewards in float32 like its buffer. With ``inline=True`` the first group
+the same env functions, with rewards in float32 like its buffer. Observations, rewards and dones travel
+through one shared-memory block that every process writes its group's rows into (no observation is
+pickled or concatenated); the pipes carry the actions, the info dicts and the commands. With ``inline=True`` the first group
 steps in the calling process (sent to last, so it steps while the workers step theirs); with ``spin_s``
 both sides poll the pipe for that long before sleeping in ``recv``, which on a small VM saves the late
 wake-up of a sleeping process (``vec_env: spin`` in training configs: both, one process per core).
@@ -25,11 +27,13 @@ from __future__ import annotations
 import multiprocessing as mp
 import time
 from collections.abc import Callable, Sequence
+from multiprocessing import shared_memory
 from multiprocessing.connection import Connection
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import (
     CloudpickleWrapper,
@@ -37,7 +41,7 @@ from stable_baselines3.common.vec_env.base_vec_env import (
     VecEnvObs,
     VecEnvStepReturn,
 )
-from stable_baselines3.common.vec_env.util import dict_to_obs
+from stable_baselines3.common.vec_env.util import dict_to_obs, obs_space_info
 
 
 def _concat(parts: list[Any]) -> Any:
@@ -135,56 +139,133 @@ def _recv(conn: Connection, spin_s: float) -> Any:
     return conn.recv()
 
 
-def _serve(venv: DummyVecEnv, cmd: str, data: Any) -> Any:
-    """The reply of a group's ``DummyVecEnv`` to one ``(command, data)`` message: ``step`` (actions),
-    ``reset`` (seeds, options), ``spaces`` or ``call`` (a ``DummyVecEnv`` method name, args, kwargs)."""
-    if cmd == "step":
-        return venv.step(data)
-    if cmd == "reset":
-        venv._seeds, venv._options = data
-        obs = venv.reset()
-        return obs, venv.reset_infos
-    if cmd == "spaces":
-        return venv.observation_space, venv.action_space
-    if cmd == "call":
-        name, args, kwargs = data
-        return getattr(venv, name)(*args, **kwargs)
-    raise NotImplementedError(f"GroupedSubprocVecEnv worker: unknown command {cmd!r}")
+class _SharedBuffers:
+    """The observations, rewards (float32, like ``DummyVecEnv``'s buffer) and dones of all ``n_envs`` envs
+    in one shared-memory block, which every process of a :class:`GroupedSubprocVecEnv` maps: each
+    process writes its group's rows in place, so no observation is pickled or concatenated. ``name``:
+    attach to the block that ``name`` names (in a worker), else create one (the owner unlinks it)."""
+
+    def __init__(self, observation_space: spaces.Space, n_envs: int, name: str | None = None) -> None:
+        keys, shapes, dtypes = obs_space_info(observation_space)
+        layout: list[tuple[Any, tuple[int, ...], np.dtype, int]] = []
+        size = 0
+        for key in keys:
+            layout.append((key, (n_envs, *shapes[key]), np.dtype(dtypes[key]), size))
+            size += _aligned(n_envs * int(np.prod(shapes[key], dtype=np.int64)) * np.dtype(dtypes[key]).itemsize)
+        rewards_at, dones_at = size, size + _aligned(4 * n_envs)
+        size = dones_at + _aligned(n_envs)
+        self.observation_space = observation_space
+        self.n_envs = n_envs
+        self.owner = name is None
+        self.shm = shared_memory.SharedMemory(name=name, create=self.owner, size=size if self.owner else 0)
+        buf = self.shm.buf
+        self.obs = {key: np.ndarray(shape, dtype, buffer=buf, offset=at) for key, shape, dtype, at in layout}
+        self.rewards = np.ndarray((n_envs,), np.float32, buffer=buf, offset=rewards_at)
+        self.dones = np.ndarray((n_envs,), np.bool_, buffer=buf, offset=dones_at)
+
+    def put(self, i: int, obs: Any) -> None:
+        """Env ``i``'s observation into its rows (a dict, a tuple or an array, as the space says)."""
+        if isinstance(self.observation_space, (spaces.Dict, spaces.Tuple)):
+            for key, rows in self.obs.items():
+                rows[i] = obs[key]
+        else:
+            self.obs[None][i] = obs
+
+    def observations(self) -> VecEnvObs:
+        """A copy of all envs' observations (the buffers change at the next step)."""
+        return dict_to_obs(self.observation_space, {key: rows.copy() for key, rows in self.obs.items()})
+
+    def close(self) -> None:
+        self.obs, self.rewards, self.dones = {}, np.empty(0, np.float32), np.empty(0, np.bool_)  # drop the views
+        self.shm.close()
+        if self.owner:
+            self.shm.unlink()
 
 
-class _WorkerDummyVecEnv(DummyVecEnv):
-    """``DummyVecEnv`` for a worker process, whose replies are pickled (a copy) on their way out: its
-    step returns the observation buffers and the envs' info dicts themselves, without the copy and
-    ``deepcopy`` that ``DummyVecEnv`` makes for callers in its own process. The loop is SB3's."""
+def _aligned(n_bytes: int, to: int = 64) -> int:
+    return -(-n_bytes // to) * to
 
-    def step_wait(self) -> VecEnvStepReturn:
-        for i in range(self.num_envs):
-            obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = self.envs[i].step(self.actions[i])
-            self.buf_dones[i] = terminated or truncated
-            self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
-            if self.buf_dones[i]:
-                self.buf_infos[i]["terminal_observation"] = obs
-                obs, self.reset_infos[i] = self.envs[i].reset()
-            self._save_obs(i, obs)
-        obs_out = dict_to_obs(self.observation_space, self.buf_obs)
-        return obs_out, self.buf_rews, self.buf_dones, list(self.buf_infos)
+
+class _Group:
+    """One process's share of a :class:`GroupedSubprocVecEnv`: envs ``first .. first + len - 1``, stepped
+    one after another by SB3's ``DummyVecEnv`` rules (auto-reset, ``terminal_observation``,
+    ``TimeLimit.truncated``), their observations, rewards and dones written into the shared buffers.
+    A ``DummyVecEnv`` of the envs answers the attribute and method calls."""
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int) -> None:
+        self.venv = DummyVecEnv(env_fns)
+        self.first = first
+        self.buffers: _SharedBuffers | None = None
+
+    def serve(self, cmd: str, data: Any) -> Any:
+        """The reply to one ``(command, data)`` message: ``step`` (actions; replies the infos and the
+        auto-resets' reset infos), ``reset`` (seeds, options; replies the reset infos), ``attach`` (the
+        shared block's name and size), ``spaces``, or ``call`` (a ``DummyVecEnv`` method, args, kwargs)."""
+        if cmd == "step":
+            return self._step(data)
+        if cmd == "reset":
+            return self._reset(*data)
+        if cmd == "attach":
+            name, n_envs = data
+            self.buffers = _SharedBuffers(self.venv.observation_space, n_envs, name)
+            return None
+        if cmd == "spaces":
+            return self.venv.observation_space, self.venv.action_space
+        if cmd == "call":
+            name, args, kwargs = data
+            return getattr(self.venv, name)(*args, **kwargs)
+        raise NotImplementedError(f"GroupedSubprocVecEnv worker: unknown command {cmd!r}")
+
+    def _step(self, actions: np.ndarray) -> tuple[list[dict], dict[int, dict]]:
+        buffers = self.buffers
+        assert buffers is not None, "attach comes first"
+        infos: list[dict] = []
+        reset_infos: dict[int, dict] = {}
+        for j, env in enumerate(self.venv.envs):
+            i = self.first + j
+            obs, reward, terminated, truncated, info = env.step(actions[j])
+            done = terminated or truncated
+            info["TimeLimit.truncated"] = truncated and not terminated
+            if done:
+                info["terminal_observation"] = obs
+                obs, reset_infos[j] = env.reset()
+            buffers.put(i, obs)
+            buffers.rewards[i] = reward
+            buffers.dones[i] = done
+            infos.append(info)
+        return infos, reset_infos
+
+    def _reset(self, seeds: list[int | None], options: list[dict]) -> list[dict]:
+        buffers = self.buffers
+        assert buffers is not None, "attach comes first"
+        reset_infos = []
+        for j, env in enumerate(self.venv.envs):
+            obs, info = env.reset(seed=seeds[j], **({"options": options[j]} if options[j] else {}))
+            buffers.put(self.first + j, obs)
+            reset_infos.append(info)
+        return reset_infos
+
+    def close(self) -> None:
+        self.venv.close()
+        if self.buffers is not None:
+            self.buffers.close()
 
 
 def _group_worker(
-    remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper, spin_s: float = 0.0
+    remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper, first: int, spin_s: float = 0.0
 ) -> None:
-    """A :class:`GroupedSubprocVecEnv` worker: a ``DummyVecEnv`` of its env functions, answering
-    :func:`_serve`'s messages until ``close``."""
+    """A :class:`GroupedSubprocVecEnv` worker: a :class:`_Group` of its env functions, answering
+    messages until ``close``."""
     parent_remote.close()
-    venv = _WorkerDummyVecEnv(env_fns.var)
+    group = _Group(env_fns.var, first)
     try:
         while True:
             cmd, data = _recv(remote, spin_s)
             if cmd == "close":
-                venv.close()
+                group.close()
                 remote.close()
                 break
-            remote.send(_serve(venv, cmd, data))
+            remote.send(group.serve(cmd, data))
     except (EOFError, KeyboardInterrupt):
         pass
 
@@ -193,16 +274,16 @@ class _InProcessGroup:
     """A group stepped by the calling process, behind a worker pipe's ``send``/``recv``: ``send`` runs the
     command at once (so a group sent to last steps while the workers step theirs), ``recv`` returns its reply."""
 
-    def __init__(self, env_fns: list[Callable[[], gym.Env]]) -> None:
-        self.venv = DummyVecEnv(env_fns)
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int) -> None:
+        self.group = _Group(env_fns, first)
         self._reply: Any = None
 
     def send(self, message: tuple[str, Any]) -> None:
         cmd, data = message
         if cmd == "close":
-            self.venv.close()
+            self.group.close()
         else:
-            self._reply = _serve(self.venv, cmd, data)
+            self._reply = self.group.serve(cmd, data)
 
     def recv(self) -> Any:
         reply, self._reply = self._reply, None
@@ -242,11 +323,11 @@ class GroupedSubprocVecEnv(VecEnv):
         self.processes = []
         for w, group in enumerate(self.groups):
             if inline and w == 0:
-                self.remotes.append(_InProcessGroup([env_fns[i] for i in group]))
+                self.remotes.append(_InProcessGroup([env_fns[i] for i in group], group[0]))
                 continue
             remote, work_remote = ctx.Pipe()
             fns = CloudpickleWrapper([env_fns[i] for i in group])
-            process = ctx.Process(target=_group_worker, args=(work_remote, remote, fns, spin_s), daemon=True)
+            process = ctx.Process(target=_group_worker, args=(work_remote, remote, fns, group[0], spin_s), daemon=True)
             process.start()
             work_remote.close()
             self.remotes.append(remote)
@@ -256,6 +337,10 @@ class GroupedSubprocVecEnv(VecEnv):
         self._send(lambda w: ("spaces", None), [0])
         observation_space, action_space = self._recv(0)
         super().__init__(n, observation_space, action_space)
+        self.buffers = _SharedBuffers(observation_space, n)
+        self._send(lambda w: ("attach", (self.buffers.shm.name, n)))
+        for w in range(len(self.groups)):
+            self._recv(w)
         self.closed = False
 
     def _send(self, message: Callable[[int], tuple[str, Any]], workers: Sequence[int] | None = None) -> None:
@@ -286,20 +371,23 @@ class GroupedSubprocVecEnv(VecEnv):
         self._send(
             lambda w: ("reset", ([self._seeds[i] for i in self.groups[w]], [self._options[i] for i in self.groups[w]]))
         )
-        replies = [self._recv(w) for w in range(len(self.groups))]
-        self.reset_infos = [info for _, infos in replies for info in infos]
+        self.reset_infos = [info for w in range(len(self.groups)) for info in self._recv(w)]
         self._reset_seeds()
         self._reset_options()
-        return _concat([obs for obs, _ in replies])
+        return self.buffers.observations()
 
     def step_async(self, actions: np.ndarray) -> None:
         actions = np.asarray(actions)
         self._send(lambda w: ("step", actions[self.groups[w][0] : self.groups[w][-1] + 1]))
 
     def step_wait(self) -> VecEnvStepReturn:
-        replies = [self._recv(w) for w in range(len(self.groups))]
-        obs, rewards, dones, infos = zip(*replies)
-        return _concat(list(obs)), np.concatenate(rewards), np.concatenate(dones), [i for part in infos for i in part]
+        infos: list[dict] = []
+        for w, group in enumerate(self.groups):
+            group_infos, reset_infos = self._recv(w)
+            infos += group_infos
+            for j, info in reset_infos.items():
+                self.reset_infos[group[j]] = info
+        return self.buffers.observations(), self.buffers.rewards.copy(), self.buffers.dones.copy(), infos
 
     def close(self) -> None:
         if self.closed:
@@ -307,6 +395,7 @@ class GroupedSubprocVecEnv(VecEnv):
         self._send(lambda w: ("close", None))
         for process in self.processes:
             process.join()
+        self.buffers.close()
         self.closed = True
 
     def get_images(self) -> Sequence[np.ndarray | None]:
