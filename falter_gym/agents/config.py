@@ -64,11 +64,23 @@ class PolicyNet:
         low=0,
         high=256,
     )
+    action_bins: int = param(
+        0,
+        "0: a Gaussian over the continuous action box; an odd number >= 3: each action dimension a "
+        "categorical over this many evenly spaced set-points in [-1, 1] (falter_gym.agents.discrete); "
+        "> 0 for falter imitate only",
+        low=0,
+        high=101,
+    )
 
     def __post_init__(self) -> None:
         if 0 < self.memory_map < MIN_MEMORY_MAP:
             raise ValueError(
                 f"policy.memory_map {self.memory_map}: allowed values: 0 (none) or {MIN_MEMORY_MAP}..256 [px]"
+            )
+        if self.action_bins and (self.action_bins < 3 or self.action_bins % 2 == 0):
+            raise ValueError(
+                f"policy.action_bins {self.action_bins}: allowed values: 0 (Gaussian) or an odd number 3..101"
             )
 
 

@@ -1,8 +1,9 @@
 """``falter imitate``: behaviour cloning and DAgger from the FALTER expert, written on the SB3 policy
 (the ``imitation`` library pins gymnasium 0.29 / SB3 2.2 and cannot be installed beside SB3 2.x here).
 
-- **BC**: maximum likelihood of the expert's actions under the PPO policy's Gaussian, on expert episodes
-  from training worlds (saved as a reusable dataset ``.npz``).
+- **BC**: maximum likelihood of the expert's actions under the PPO policy's Gaussian (or, with
+  ``policy.action_bins``, its categoricals over binned set-points: :mod:`falter_gym.agents.discrete`),
+  on expert episodes from training worlds (saved as a reusable dataset ``.npz``).
 - **DAgger** (Ross et al. 2011): after round 0 (BC), each round flies episodes where the expert acts
   with probability beta_r = beta0 * beta_decay^(r-1) and the learner otherwise; every visited state is
   labelled with the expert's action and added to the dataset; the policy is retrained on the aggregate.
@@ -28,6 +29,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
 
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
+from falter_gym.agents.discrete import binned_space, from_bins, to_bins
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
@@ -218,7 +220,7 @@ def bc_fit(
         for start in range(0, len(order), cfg.batch_size):
             idx = order[start : start + cfg.batch_size]
             obs = _obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
-            actions = torch.as_tensor(data.action[idx], device=policy.device)
+            actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
             _, log_prob, entropy = policy.evaluate_actions(obs, actions)
             loss = -log_prob.mean() - cfg.ent_weight * (entropy.mean() if entropy is not None else 0.0)
             optimizer.zero_grad()
@@ -250,20 +252,38 @@ def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset,
         for start in range(0, len(data), batch):
             idx = np.arange(start, min(start + batch, len(data)))
             obs = _obs_tensors(data, idx, norm, policy.device, _stack_of(model, data))
-            act = policy._predict(obs, deterministic=True).cpu().numpy()
+            act = _continuous(model, policy._predict(obs, deterministic=True).cpu().numpy())
             errs.append(((np.clip(act, -1.0, 1.0) - data.action[idx]) ** 2).sum())
     return float(np.sum(errs) / data.action.size)
 
 
 class _SpacesOnly(VecEnvWrapper):
-    """Gives a model built for imitation its observation space (stacked, with a memory map); imitation never
-    steps it."""
+    """Gives a model built for imitation its observation space (stacked, with a memory map) and action
+    space (binned); imitation never steps it."""
 
     def reset(self) -> Any:
         raise RuntimeError("_SpacesOnly only carries spaces for building a model")
 
     def step_wait(self) -> Any:
         raise RuntimeError("_SpacesOnly only carries spaces for building a model")
+
+
+def _bins(model: BaseAlgorithm) -> int:
+    """Set-points per action dimension of a binned model (:mod:`falter_gym.agents.discrete`), 0 if continuous."""
+    space = model.action_space
+    return int(space.nvec[0]) if hasattr(space, "nvec") else 0
+
+
+def _labels(model: BaseAlgorithm, actions: np.ndarray) -> np.ndarray:
+    """The expert's continuous actions as the model's action space holds them (bin indices if binned)."""
+    bins = _bins(model)
+    return to_bins(actions, bins) if bins else actions
+
+
+def _continuous(model: BaseAlgorithm, actions: np.ndarray) -> np.ndarray:
+    """The model's actions in the env's continuous box (set-points if binned)."""
+    bins = _bins(model)
+    return from_bins(actions, bins) if bins else actions
 
 
 def _stack_of(model: BaseAlgorithm, data: Dataset) -> int:
@@ -299,7 +319,10 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     space = stacked_space(norm.observation_space, k)
     if memory_map:
         space = with_map(space, memory_map)
-    model = build_model(train_config_of(cfg), norm if space == norm.observation_space else _SpacesOnly(norm, space))
+    bins = cfg.policy.action_bins
+    action_space = binned_space(norm.action_space, bins) if bins else norm.action_space
+    plain = space == norm.observation_space and action_space == norm.action_space
+    model = build_model(train_config_of(cfg), norm if plain else _SpacesOnly(norm, space, action_space))
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
     val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)

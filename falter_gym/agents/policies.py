@@ -17,6 +17,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecNormalize
 
+from falter_gym.agents.discrete import bins_of, from_bins
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper
 from falter_gym.agents.stacking import FrameStack, stack_factor
 from falter_gym.baselines.expert import ExpertMemory
@@ -129,7 +130,9 @@ class PolicyCarry:
 class SB3Policy:
     """An SB3 model plus the ``VecNormalize`` statistics of its ``state`` key, applied before ``predict``;
     with ``frame_stack`` > 1 it stacks observations, with a ``mapper`` it adds the memory image
-    (:mod:`falter_gym.agents.memory`), both kept in the recurrent state (:class:`PolicyCarry`)."""
+    (:mod:`falter_gym.agents.memory`), both kept in the recurrent state (:class:`PolicyCarry`); with
+    ``action_bins`` it maps the model's bins to the env's continuous set-points
+    (:mod:`falter_gym.agents.discrete`)."""
 
     def __init__(
         self,
@@ -138,8 +141,11 @@ class SB3Policy:
         path: Path | None = None,
         frame_stack: int = 1,
         mapper: MemoryMapper | None = None,
+        action_bins: int = 0,
     ) -> None:
         self.model, self.normalizer, self.path = model, normalizer, path
+        self.action_bins = action_bins
+        """Set-points per action dimension of a binned model; 0 for a model acting in the env's box."""
         self.frame_stack = frame_stack
         """Observations the model sees at once (:mod:`falter_gym.agents.stacking`); kept in ``state``."""
         self.mapper = mapper
@@ -156,11 +162,15 @@ class SB3Policy:
             raise ModelFileError(
                 f"{path}: SB3 could not load it as {algo.upper()} ({type(err).__name__}: {err})"
             ) from err
+        own = model.action_space
         k, mapper = 1, None
+        bins = int(own.nvec[0]) if isinstance(own, gym.spaces.MultiDiscrete) else 0  # without an env to check
         if env is not None:
-            if model.action_space != env.action_space:
+            bins = bins_of(model.action_space, env.action_space)
+            if bins is None:
                 raise ModelFileError(
-                    f"{path}: the model's action_space {model.action_space} does not match the env's {env.action_space}"
+                    f"{path}: the model's action_space {model.action_space} does not match the env's {env.action_space} "
+                    "(nor binned set-points of it)"
                 )
             space = model.observation_space
             if isinstance(space, gym.spaces.Dict) and MAP_KEY in space.spaces:
@@ -178,7 +188,7 @@ class SB3Policy:
                     f"{env.observation_space} (nor k stacked copies of it, nor it plus a memory map)"
                 )
             k = found
-        return cls(model, load_normalizer(vecnormalize_path(path)), path, k, mapper)
+        return cls(model, load_normalizer(vecnormalize_path(path)), path, k, mapper, bins or 0)
 
     def predict(
         self,
@@ -187,6 +197,13 @@ class SB3Policy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
+        action, carry = self._predict(observation, state, episode_start, deterministic)
+        return (from_bins(action, self.action_bins) if self.action_bins else action), carry
+
+    def _predict(
+        self, observation: dict[str, np.ndarray], state: Any, episode_start: np.ndarray | None, deterministic: bool
+    ) -> tuple[np.ndarray, Any]:
+        """The model's own action (bins for a binned model) and the recurrent state."""
         obs = self.normalizer.normalize_obs(observation) if self.normalizer is not None else observation
         if self.frame_stack == 1 and self.mapper is None:
             return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)

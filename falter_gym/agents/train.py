@@ -159,6 +159,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     latest checkpoint up to ``total_timesteps``."""
     if cfg.policy.frame_stack > 1:
         raise ConfigError("policy.frame_stack > 1 is supported by falter imitate only (allowed here: 1)")
+    if cfg.policy.action_bins:
+        raise ConfigError("policy.action_bins > 0 is supported by falter imitate only (allowed here: 0)")
     out = run_folder(cfg)
     checkpoint = latest_checkpoint(out / "checkpoints") if resume else None
     if resume and checkpoint is None:
