@@ -24,7 +24,8 @@ Prints, each as the median and spread (inter-quartile range, min-max) over ``--r
   and a ``SubprocVecEnv`` of a no-work env with the same spaces and info: the IPC round trip alone;
 * ``GroupedSubprocVecEnv(inline=True, spin_s=SPIN_S)``: the first group stepped by the main process
   and both processes polling the pipe instead of sleeping in ``recv``, with 1 and with
-  ``--envs-per-worker`` envs per process.
+  ``--envs-per-worker`` envs per process; and the latter over the two independent processes of the
+  same repeat (how much of what the machine allows that VecEnv delivers).
 
 Everything except the multi-process rows runs pinned to one core (``os.sched_setaffinity``); BLAS
 and OpenMP thread pools are limited to one thread, set before numpy is imported (spinning pool threads
@@ -525,6 +526,12 @@ def main() -> None:
             Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
             Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
             Row("  their scaling over one process (machine limit)", "x", [a / b for a, b in zip(indep, base_rate)], 2),
+            Row(
+                f"  spin {per_worker} envs x 2 over 2 independent processes",
+                "x",
+                [a / b for a, b in zip(spin_group, indep)],
+                2,
+            ),
             Row(f"DummyVecEnv of {per_worker} envs, one core (a worker's share)", "steps/s", dummy, 0),
             Row("  its ratio to one plain process", "x", [a / b for a, b in zip(dummy, base_rate)], 2),
         ]
