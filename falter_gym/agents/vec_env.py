@@ -291,7 +291,8 @@ class _InProcessGroup:
 
 
 class GroupedSubprocVecEnv(VecEnv):
-    """``env_fns`` split into ``n_workers`` contiguous groups, each group a ``DummyVecEnv`` in one process.
+    """``env_fns`` split into ``n_workers`` contiguous groups, each group's envs stepped in one process by
+    ``DummyVecEnv``'s rules, writing into one shared-memory block of all observations (:class:`_SharedBuffers`).
 
     ``inline=True``: the first group is stepped by the calling process itself, after the other groups'
     actions are sent, so ``n_workers`` processes include this one (2 workers on 2 cores: this process
