@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from falter_gym.agents import evaluation
 from falter_gym.agents.config import EnvSpec
-from falter_gym.agents.discrete import binned_space, bins_of, from_bins, to_bins
+from falter_gym.agents.discrete import binned_space, bins_of, from_bins, space_bins, to_bins
 from falter_gym.agents.imitate import Dataset, imitate
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.agents.train import train
@@ -34,6 +34,7 @@ def test_binned_space_and_its_errors() -> None:
     space = binned_space(BOX, 11)
     assert isinstance(space, spaces.MultiDiscrete) and space.nvec.tolist() == [11] * 4
     assert bins_of(space, BOX) == 11 and bins_of(BOX, BOX) == 0
+    assert space_bins(space) == 11 and space_bins(BOX) == 0
     assert bins_of(spaces.MultiDiscrete([11, 11, 11]), BOX) is None  # one dimension short
     assert bins_of(spaces.MultiDiscrete([11, 11, 11, 9]), BOX) is None  # unequal bins
     with pytest.raises(ValueError, match="odd numbers >= 3"):

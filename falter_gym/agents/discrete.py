@@ -38,6 +38,11 @@ def from_bins(indices: np.ndarray, bins: int) -> np.ndarray:
     return (np.asarray(indices, np.float64) * (2.0 / (bins - 1)) - 1.0).astype(np.float32)
 
 
+def space_bins(space: spaces.Space) -> int:
+    """Set-points per dimension of a binned action space (a ``MultiDiscrete``), 0 for any other space."""
+    return int(np.asarray(space.nvec).flat[0]) if isinstance(space, spaces.MultiDiscrete) else 0
+
+
 def bins_of(model_space: spaces.Space, env_space: spaces.Space) -> int | None:
     """0 if the model acts in ``env_space`` itself, ``bins`` if in its :func:`binned_space`, else None."""
     if model_space == env_space:

@@ -29,7 +29,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
 
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
-from falter_gym.agents.discrete import binned_space, from_bins, to_bins
+from falter_gym.agents.discrete import binned_space, from_bins, space_bins, to_bins
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
@@ -268,21 +268,15 @@ class _SpacesOnly(VecEnvWrapper):
         raise RuntimeError("_SpacesOnly only carries spaces for building a model")
 
 
-def _bins(model: BaseAlgorithm) -> int:
-    """Set-points per action dimension of a binned model (:mod:`falter_gym.agents.discrete`), 0 if continuous."""
-    space = model.action_space
-    return int(space.nvec[0]) if hasattr(space, "nvec") else 0
-
-
 def _labels(model: BaseAlgorithm, actions: np.ndarray) -> np.ndarray:
     """The expert's continuous actions as the model's action space holds them (bin indices if binned)."""
-    bins = _bins(model)
+    bins = space_bins(model.action_space)
     return to_bins(actions, bins) if bins else actions
 
 
 def _continuous(model: BaseAlgorithm, actions: np.ndarray) -> np.ndarray:
     """The model's actions in the env's continuous box (set-points if binned)."""
-    bins = _bins(model)
+    bins = space_bins(model.action_space)
     return from_bins(actions, bins) if bins else actions
 
 

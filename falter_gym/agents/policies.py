@@ -17,7 +17,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecNormalize
 
-from falter_gym.agents.discrete import bins_of, from_bins
+from falter_gym.agents.discrete import bins_of, from_bins, space_bins
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper
 from falter_gym.agents.stacking import FrameStack, stack_factor
 from falter_gym.baselines.expert import ExpertMemory
@@ -162,9 +162,7 @@ class SB3Policy:
             raise ModelFileError(
                 f"{path}: SB3 could not load it as {algo.upper()} ({type(err).__name__}: {err})"
             ) from err
-        own = model.action_space
-        k, mapper = 1, None
-        bins = int(own.nvec[0]) if isinstance(own, gym.spaces.MultiDiscrete) else 0  # without an env to check
+        k, mapper, bins = 1, None, space_bins(model.action_space)  # without an env to check against
         if env is not None:
             bins = bins_of(model.action_space, env.action_space)
             if bins is None:
