@@ -302,3 +302,29 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
         behind = (omap.to_xy(hits)[:, 0] > 0.75).sum() if len(hits) else 0
         assert (behind >= 8) == mapped and (behind == 0) == (not mapped)  # a 1 m wide row of cells at 0.9 m
     env.close()
+
+
+def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
+    """Held-out world 10^6 + 147: a hanging box right behind a door leaves 0.93 m beside it, wider than the
+    env's feasibility check (2 x 0.38 m) but closed at the planner's normal clearance (2 x (0.38 + 0.07) m).
+    Without ``squeeze_margin`` the expert brakes and turns in place until the time limit; with it (the
+    default preset) it squeezes through after ``squeeze_after`` frames without a path."""
+
+    def fly(squeeze: float | None) -> tuple[dict, int]:
+        env = gym.make("falter_gym/Rooms-v0", max_episode_steps=400)
+        expert = FalterExpert.from_env(env, load_expert_config("default", squeeze_margin=squeeze))
+        obs, info = env.reset(seed=1_000_147)
+        state, done, steps = None, False, 0
+        while not done:
+            action, state = expert.predict(obs, state)
+            obs, _, terminated, truncated, info = env.step(action)
+            done, steps = terminated or truncated, steps + 1
+        env.close()
+        return info, steps
+
+    assert load_expert_config("default").squeeze_margin == 0.0
+    frozen, steps = fly(None)
+    assert not frozen["is_success"] and not frozen["collision"] and steps == 400
+    assert float(np.linalg.norm(frozen["position"][:2] - [3.25, 4.68])) < 0.5  # still beside its start
+    squeezed, _ = fly(0.0)
+    assert squeezed["is_success"] and not squeezed["collision"]

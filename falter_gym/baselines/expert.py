@@ -70,6 +70,14 @@ class ExpertConfig:
     stuck_frames: int = param(
         45, "map-planner frames braking in a row before the copter backs off along its own trail", low=1
     )
+    squeeze_margin: float | None = param(
+        None,
+        "a last resort: the clearance beyond the guard radius [m] also tried once the map planner has found no "
+        "path for squeeze_after frames (retreats included), until it flies with a normal margin again "
+        "(None: never; the env's feasibility check needs 0)",
+        low=0.0,
+    )
+    squeeze_after: int = param(90, "frames without a map path before squeeze_margin is tried", low=1)
     backtrack_distance: float = param(
         1.5, "how far back along its own flown trail (known free space) a stuck copter retreats [m]", low=0.2
     )
@@ -207,6 +215,8 @@ class ExpertMemory:
     """Distance [m] still to retreat along the trail (0: not retreating)."""
     probes: int = 0
     """Retreats made to observe a gap under/over an obstacle (``probe_retreats``)."""
+    frozen: int = 0
+    """Map-planner frames without a path since it last flew with a normal margin (``squeeze_after``)."""
 
 
 @dataclass(frozen=True)
@@ -721,6 +731,8 @@ class FalterExpert:
                 path_xy = None
                 for target in targets:
                     ladder = tuple(dict.fromkeys((c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)))
+                    if c.squeeze_margin is not None and memory.frozen >= c.squeeze_after:
+                        ladder = (*ladder, c.squeeze_margin)
                     if memory.path is not None and k == memory.band:  # keep the current detour's margin first
                         ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
                     for margin in ladder:
@@ -761,6 +773,7 @@ class FalterExpert:
                 return PlanResult(retreat, binary, mode="backtrack", extra={"why": "look"})
         if best is None:
             memory.path = None
+            memory.frozen += 1
             return PlanResult(
                 self._map_brake(depth, math.atan2(wp[1], wp[0]), height, memory),
                 binary,
@@ -769,6 +782,8 @@ class FalterExpert:
             )
         _, memory.band, path_xy, target_h = best
         memory.path = path_xy
+        if memory.margin != c.squeeze_margin:
+            memory.frozen = 0
         memory.side = self._detour_side(path_xy, p)
         steer_odom = path_xy[1] if len(path_xy) > 1 else wp_odom
         if np.linalg.norm(steer_odom - p) < 0.3 and len(path_xy) > 2:
