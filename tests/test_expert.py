@@ -307,8 +307,8 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
 def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
     """Held-out world 10^6 + 147: a hanging box right behind a door leaves 0.93 m beside it, wider than the
     env's feasibility check (2 x 0.38 m) but closed at the planner's normal clearance (2 x (0.38 + 0.07) m).
-    Without ``squeeze_margin`` the expert brakes and turns in place until the time limit; with it (the
-    default preset) it squeezes through after ``squeeze_after`` frames without a path."""
+    Without ``squeeze_margin`` (the default preset) the expert brakes and turns in place until the time
+    limit; with it it squeezes through after ``squeeze_after`` frames without a path."""
 
     def fly(squeeze: float | None) -> tuple[dict, int]:
         env = gym.make("falter_gym/Rooms-v0", max_episode_steps=400)
@@ -322,7 +322,7 @@ def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
         env.close()
         return info, steps
 
-    assert load_expert_config("default").squeeze_margin == 0.0
+    assert load_expert_config("default").squeeze_margin is None  # off: see the README (issue 3, session 7)
     frozen, steps = fly(None)
     assert not frozen["is_success"] and not frozen["collision"] and steps == 400
     assert float(np.linalg.norm(frozen["position"][:2] - [3.25, 4.68])) < 0.5  # still beside its start

@@ -23,11 +23,3 @@ climb_blind_distance: 1.5
 # Session 5: a pixel at the minimum depth (an obstacle nearer than 0.9 m) whose ray meets a known wall is
 # not mapped: its clamped point lies beyond the wall, in the door beside it (held-out seed 10^6+92).
 map_skip_near: true
-# Session 7: a last resort after 90 frames without any map path (a gap wider than the env's feasibility
-# check, 2 x guard radius, but narrower than 2 x (guard radius + min_margin)): plan with no margin.
-squeeze_margin: 0.0
-squeeze_after: 90
-# Session 7: brake on the current frame's tube check only when the swept volume is nearer than 0.9 m (the
-# camera's minimum range; 1.0 before): the tube check braked at 0.9-1.0 m beside paths the memory had
-# cleared, so the copter dithered between braking and flying (200 held-out worlds: success 0.805 -> 0.830).
-stop_clearance: 0.9

@@ -74,7 +74,7 @@ class ExpertConfig:
         None,
         "a last resort: the clearance beyond the guard radius [m] also tried once the map planner has found no "
         "path for squeeze_after frames (retreats included), until it flies with a normal margin again "
-        "(None: never; the env's feasibility check needs 0)",
+        "(None: never; the env's feasibility check needs 0; off in the default preset: README, expert)",
         low=0.0,
     )
     squeeze_after: int = param(90, "frames without a map path before squeeze_margin is tried", low=1)
