@@ -155,7 +155,6 @@ class _SharedBuffers:
         rewards_at, dones_at = size, size + _aligned(4 * n_envs)
         size = dones_at + _aligned(n_envs)
         self.observation_space = observation_space
-        self.n_envs = n_envs
         self.owner = name is None
         self.shm = shared_memory.SharedMemory(name=name, create=self.owner, size=size if self.owner else 0)
         buf = self.shm.buf

@@ -730,9 +730,10 @@ class FalterExpert:
                     continue
                 path_xy = None
                 for target in targets:
-                    ladder = tuple(dict.fromkeys((c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)))
+                    ladder = (c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)
                     if c.squeeze_margin is not None and memory.frozen >= c.squeeze_after:
                         ladder = (*ladder, c.squeeze_margin)
+                    ladder = tuple(dict.fromkeys(ladder))  # each margin once
                     if memory.path is not None and k == memory.band:  # keep the current detour's margin first
                         ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
                     for margin in ladder:
