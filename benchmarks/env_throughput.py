@@ -280,7 +280,9 @@ def bench_subproc(n_envs: int, n_steps: int, seed: int, kind: str = "subproc", n
     this process, stepped while the ``n_envs - 1`` workers step) or ``grouped`` (falter_gym's
     ``GroupedSubprocVecEnv``: the envs split over ``n_workers`` processes) or ``grouped-spin`` (the same
     with the first group stepped by this process and both sides polling the pipe for ``SPIN_S``: the
-    ``n_workers`` processes include this one). ``n_steps`` counts steps of the vectorised env."""
+    ``n_workers`` processes include this one; its worlds prepared while a process waits, as by default)
+    or ``grouped-spin-unprepared`` (the same without preparing worlds: every reset generates its world).
+    ``n_steps`` counts steps of the vectorised env."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
@@ -288,8 +290,9 @@ def bench_subproc(n_envs: int, n_steps: int, seed: int, kind: str = "subproc", n
     fns = [_make_rooms] * n_envs
     if kind == "grouped":
         venv = GroupedSubprocVecEnv(fns, n_workers)
-    elif kind == "grouped-spin":
-        venv = GroupedSubprocVecEnv(fns, n_workers, inline=True, spin_s=SPIN_S)
+    elif kind in ("grouped-spin", "grouped-spin-unprepared"):
+        prepare = kind == "grouped-spin"
+        venv = GroupedSubprocVecEnv(fns, n_workers, inline=True, spin_s=SPIN_S, prepare_worlds=prepare)
     else:
         venv = {"subproc": SubprocVecEnv, "inline": InlineSubprocVecEnv}[kind](fns)
     return vec_rate(venv, n_steps, seed)

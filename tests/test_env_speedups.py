@@ -4,17 +4,20 @@
 * windowed rasterisation == the full grid;
 * ``Route.project`` / ``point_at`` (float loops) == the numpy formulas, bit for bit;
 * ``Scene.touching`` (compound bodies + per-primitive closest-point queries) reports exactly the
-  contacts Bullet reports with one body per primitive, also within 10 um of the contact distance.
+  contacts Bullet reports with one body per primitive, also within 10 um of the contact distance;
+* a world prepared in steps before ``reset()`` (``prepare_world_step``) == the world the reset generates.
 """
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pybullet as pb
 import pytest
 
+import falter_gym  # noqa: F401
 from falter_gym.envs import gridsearch
-from falter_gym.envs.generation import RoomsConfig, WorldConfig, generate_rooms
+from falter_gym.envs.generation import RoomsConfig, WorldConfig, generate_rooms, generate_rooms_steps, run_steps
 from falter_gym.envs.route import Route
 from falter_gym.envs.scene import Scene
 from falter_gym.envs.world import footprint_polygons, polygon_window, rasterize
@@ -188,3 +191,60 @@ def test_touching_reports_the_contacts_of_one_body_per_primitive(two_scenes):
                 assert ours == bullet
                 boundary += 1
     assert contacts > 50 and boundary > 20
+
+
+def test_stepwise_generation_is_the_generation():
+    for seed in range(5):
+        world = generate_rooms(WorldConfig(), RoomsConfig(), np.random.default_rng(seed), RADIUS)
+        steps = generate_rooms_steps(WorldConfig(), RoomsConfig(), np.random.default_rng(seed), RADIUS)
+        n = 0
+        while True:
+            try:
+                next(steps)
+                n += 1
+            except StopIteration as done:
+                stepped = done.value
+                break
+        assert n >= 10  # one step a clutter candidate and an A* search: many short steps
+        np.testing.assert_array_equal(stepped.primitives.boxes, world.primitives.boxes)
+        np.testing.assert_array_equal(stepped.occupancy.occupancy, world.occupancy.occupancy)
+        np.testing.assert_array_equal(stepped.route, world.route)
+        assert (
+            run_steps(
+                generate_rooms_steps(WorldConfig(), RoomsConfig(), np.random.default_rng(seed), RADIUS)
+            ).goal.tolist()
+            == world.goal.tolist()
+        )
+
+
+def _episode(env: gym.Env, prepare_steps: int | None, seed: int | None, n: int = 12) -> list:
+    """``prepare_steps`` steps of preparing the next world (None: all of them), a reset, ``n`` steps."""
+    u = env.unwrapped
+    more = True
+    for _ in range(10**6 if prepare_steps is None else prepare_steps):
+        more = u.prepare_world_step()
+        if not more:
+            break
+    assert prepare_steps is not None or not more
+    obs, info = env.reset(seed=seed)
+    out = [obs["depth"].tobytes(), obs["state"].tobytes(), info["world_seed"], u.world.primitives.boxes.tobytes()]
+    for k in range(n):
+        obs, reward, *_ = env.step(np.array([0.8, 0.3 * (k % 3 - 1), 0.1, 0.5], np.float32))
+        out += [obs["depth"].tobytes(), obs["state"].tobytes(), reward]
+    return out
+
+
+def test_prepared_worlds_give_the_episodes_of_generated_ones():
+    plain, prepared = gym.make("falter_gym/Rooms-v0"), gym.make("falter_gym/Rooms-v0")
+    try:
+        assert prepared.unwrapped.prepare_world_step() is False  # before the first reset: nothing to prepare
+        assert _episode(prepared, None, 7) == _episode(plain, 0, 7)  # seeded: the prepared world is not used
+        assert prepared.unwrapped.prepared_resets == 0
+        # the next unseeded resets: prepared in full, in part, not at all; every episode as without preparing
+        for steps in (None, 3, 0, None):
+            assert _episode(prepared, steps, None) == _episode(plain, 0, None)
+        assert prepared.unwrapped.prepared_resets == 3
+        assert plain.unwrapped.prepared_resets == 0
+    finally:
+        plain.close()
+        prepared.close()

@@ -20,7 +20,7 @@ def _make() -> gym.Env:
     return gym.make(ENV_ID, max_episode_steps=30)  # short episodes: auto-resets happen in the run
 
 
-def _run(venv, steps: int = 70) -> list:
+def _run(venv, steps: int = 70, close: bool = True) -> list:
     venv.seed(1_000_000)
     out = [venv.reset()]
     rng = np.random.default_rng(0)
@@ -28,7 +28,8 @@ def _run(venv, steps: int = 70) -> list:
         obs, reward, done, info = venv.step(rng.uniform(-1, 1, (venv.num_envs, 4)).astype(np.float32))
         # per env: its position, the truncation flag and the final observation SB3's VecEnvs add
         out.append((obs, reward, done, [_info_fields(i) for i in info]))
-    venv.close()
+    if close:
+        venv.close()
     return out
 
 
@@ -100,13 +101,23 @@ def test_bad_sizes_are_clear_errors() -> None:
         GroupedSubprocVecEnv([_make] * 3, n_workers=2, spin_s=-1.0)
 
 
-@pytest.mark.parametrize(("inline", "spin_s"), [(False, 0.0), (True, 0.0), (True, 0.002)])
-def test_grouped_steps_exactly_like_dummy(inline: bool, spin_s: float) -> None:
+@pytest.mark.parametrize(
+    ("inline", "spin_s", "prepare"), [(False, 0.0, True), (True, 0.0, True), (True, 0.002, True), (True, 0.002, False)]
+)
+def test_grouped_steps_exactly_like_dummy(inline: bool, spin_s: float, prepare: bool) -> None:
     ref = _run(DummyVecEnv([_make] * 5))
-    venv = GroupedSubprocVecEnv([_make] * 5, n_workers=2, start_method="forkserver", inline=inline, spin_s=spin_s)
+    venv = GroupedSubprocVecEnv(
+        [_make] * 5, n_workers=2, start_method="forkserver", inline=inline, spin_s=spin_s, prepare_worlds=prepare
+    )
     assert venv.groups == [[0, 1], [2, 3, 4]]
     assert len(venv.processes) == (1 if inline else 2)  # inline: group 0 steps in this process
-    got = _run(venv)
+    try:
+        got = _run(venv, close=False)
+        # worlds prepared while a process waited (not necessarily every one): the same episodes
+        prepared = venv.get_attr("prepared_resets")
+        assert (sum(prepared) > 0) == prepare
+    finally:
+        venv.close()
     assert _same_runs(got, ref, exact_rewards_from=0) >= 5  # every env auto-reset at least once
 
 

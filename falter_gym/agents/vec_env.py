@@ -126,12 +126,18 @@ class InlineSubprocVecEnv(VecEnv):
         return self._merge(indices, lambda child, ids: child.env_is_wrapped(wrapper_class, ids))
 
 
-def _recv(conn: Connection, spin_s: float) -> Any:
+def _recv(conn: Connection, spin_s: float, idle: Callable[[], bool] | None = None) -> Any:
     """``conn.recv()``, after polling the pipe (busy, without sleeping) for up to ``spin_s`` [s].
 
     A process asleep in ``recv`` is woken by the kernel when the message arrives, which on a small VM
     takes about as long as a ``Rooms-v0`` step; a process that polls sees it at once. Polling burns the
-    core it runs on, so it pays only while every process has a core of its own."""
+    core it runs on, so it pays only while every process has a core of its own.
+
+    ``idle``: one short step of work to do while nothing has arrived (True while work remains), run
+    between polls before the spinning starts; the message waits at most one such step."""
+    if idle is not None:
+        while not conn.poll() and idle():
+            pass
     if spin_s > 0.0 and not conn.poll():
         deadline = time.perf_counter() + spin_s
         while not conn.poll() and time.perf_counter() < deadline:
@@ -189,12 +195,34 @@ class _Group:
     """One process's share of a :class:`GroupedSubprocVecEnv`: envs ``first .. first + len - 1``, stepped
     one after another by SB3's ``DummyVecEnv`` rules (auto-reset, ``terminal_observation``,
     ``TimeLimit.truncated``), their observations, rewards and dones written into the shared buffers.
-    A ``DummyVecEnv`` of the envs answers the attribute and method calls."""
+    A ``DummyVecEnv`` of the envs answers the attribute and method calls.
 
-    def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int) -> None:
+    With ``prepare_worlds``, :meth:`idle_step` prepares, a short step at a time, the world each env's
+    next auto-reset will generate (envs with a ``prepare_world_step`` method, as ``FalterEnv``), so the
+    reset in a later ``step`` only builds it: the process does it while it waits for a command."""
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int, prepare_worlds: bool = False) -> None:
         self.venv = DummyVecEnv(env_fns)
         self.first = first
         self.buffers: _SharedBuffers | None = None
+        self._preparers: list[Callable[[], bool] | None] = [
+            getattr(env.unwrapped, "prepare_world_step", None) if prepare_worlds else None for env in self.venv.envs
+        ]
+        self._unprepared: list[int] = []  # envs whose next world may still need steps, in order
+
+    def _needs_world(self, j: int) -> None:
+        if self._preparers[j] is not None and j not in self._unprepared:
+            self._unprepared.append(j)
+
+    def idle_step(self) -> bool:
+        """One short step of preparing an env's next world; False when every env's is ready."""
+        while self._unprepared:
+            prepare = self._preparers[self._unprepared[0]]
+            assert prepare is not None
+            if prepare():
+                return True
+            self._unprepared.pop(0)
+        return False
 
     def serve(self, cmd: str, data: Any) -> Any:
         """The reply to one ``(command, data)`` message: ``step`` (actions; replies the infos and the
@@ -228,6 +256,7 @@ class _Group:
             if done:
                 info["terminal_observation"] = obs
                 obs, reset_infos[j] = env.reset()
+                self._needs_world(j)
             buffers.put(i, obs)
             buffers.rewards[i] = reward
             buffers.dones[i] = done
@@ -242,6 +271,7 @@ class _Group:
             obs, info = env.reset(seed=seeds[j], **({"options": options[j]} if options[j] else {}))
             buffers.put(self.first + j, obs)
             reset_infos.append(info)
+            self._needs_world(j)
         return reset_infos
 
     def close(self) -> None:
@@ -251,15 +281,20 @@ class _Group:
 
 
 def _group_worker(
-    remote: Connection, parent_remote: Connection, env_fns: CloudpickleWrapper, first: int, spin_s: float = 0.0
+    remote: Connection,
+    parent_remote: Connection,
+    env_fns: CloudpickleWrapper,
+    first: int,
+    spin_s: float = 0.0,
+    prepare_worlds: bool = False,
 ) -> None:
     """A :class:`GroupedSubprocVecEnv` worker: a :class:`_Group` of its env functions, answering
-    messages until ``close``."""
+    messages until ``close`` (preparing its envs' next worlds while it waits for one)."""
     parent_remote.close()
-    group = _Group(env_fns.var, first)
+    group = _Group(env_fns.var, first, prepare_worlds)
     try:
         while True:
-            cmd, data = _recv(remote, spin_s)
+            cmd, data = _recv(remote, spin_s, group.idle_step)
             if cmd == "close":
                 group.close()
                 remote.close()
@@ -273,8 +308,8 @@ class _InProcessGroup:
     """A group stepped by the calling process, behind a worker pipe's ``send``/``recv``: ``send`` runs the
     command at once (so a group sent to last steps while the workers step theirs), ``recv`` returns its reply."""
 
-    def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int) -> None:
-        self.group = _Group(env_fns, first)
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int, prepare_worlds: bool = False) -> None:
+        self.group = _Group(env_fns, first, prepare_worlds)
         self._reply: Any = None
 
     def send(self, message: tuple[str, Any]) -> None:
@@ -296,7 +331,12 @@ class GroupedSubprocVecEnv(VecEnv):
     ``inline=True``: the first group is stepped by the calling process itself, after the other groups'
     actions are sent, so ``n_workers`` processes include this one (2 workers on 2 cores: this process
     and one subprocess). ``spin_s`` > 0: both sides poll the pipe for up to ``spin_s`` [s] before they
-    sleep in ``recv`` (see :func:`_recv`); use it only when no process shares a core with another."""
+    sleep in ``recv`` (see :func:`_recv`); use it only when no process shares a core with another.
+    ``prepare_worlds`` (default): every process, while it waits (a worker for its next command, this
+    process for the workers' replies), generates a short step at a time the world of each of its envs'
+    next auto-reset (``FalterEnv.prepare_world_step``); results do not change, only when the work is
+    done. Worth it while each process has a core of its own; with more processes than cores, the
+    waiting ones would take CPU from the others."""
 
     def __init__(
         self,
@@ -305,6 +345,7 @@ class GroupedSubprocVecEnv(VecEnv):
         start_method: str | None = None,
         inline: bool = False,
         spin_s: float = 0.0,
+        prepare_worlds: bool = True,
     ) -> None:
         n = len(env_fns)
         if not 1 <= n_workers <= n:
@@ -323,17 +364,21 @@ class GroupedSubprocVecEnv(VecEnv):
         self.processes = []
         for w, group in enumerate(self.groups):
             if inline and w == 0:
-                self.remotes.append(_InProcessGroup([env_fns[i] for i in group], group[0]))
+                self.remotes.append(_InProcessGroup([env_fns[i] for i in group], group[0], prepare_worlds))
                 continue
             remote, work_remote = ctx.Pipe()
             fns = CloudpickleWrapper([env_fns[i] for i in group])
-            process = ctx.Process(target=_group_worker, args=(work_remote, remote, fns, group[0], spin_s), daemon=True)
+            process = ctx.Process(
+                target=_group_worker, args=(work_remote, remote, fns, group[0], spin_s, prepare_worlds), daemon=True
+            )
             process.start()
             work_remote.close()
             self.remotes.append(remote)
             self.processes.append(process)
         # Messages go to the subprocesses first and to the in-process group last (it runs on send).
         self._order = sorted(range(len(self.groups)), key=lambda w: isinstance(self.remotes[w], _InProcessGroup))
+        inline_group = self.remotes[0] if inline else None
+        self._idle = inline_group.group.idle_step if isinstance(inline_group, _InProcessGroup) else None
         self._send(lambda w: ("spaces", None), [0])
         observation_space, action_space = self._recv(0)
         super().__init__(n, observation_space, action_space)
@@ -351,7 +396,7 @@ class GroupedSubprocVecEnv(VecEnv):
 
     def _recv(self, w: int) -> Any:
         remote = self.remotes[w]
-        return remote.recv() if isinstance(remote, _InProcessGroup) else _recv(remote, self.spin_s)
+        return remote.recv() if isinstance(remote, _InProcessGroup) else _recv(remote, self.spin_s, self._idle)
 
     def _call(self, name: str, indices: VecEnvIndices, *args: Any, **kwargs: Any) -> list[Any]:
         """``DummyVecEnv.<name>(*args, indices=<local>, **kwargs)`` on the groups holding ``indices``,

@@ -17,7 +17,14 @@ import pybullet as pb
 from gymnasium import spaces
 
 from falter_gym.envs.config import EnvConfig, load_env_config
-from falter_gym.envs.generation import generate_corridor, generate_rooms, world_from_png, world_from_text
+from falter_gym.envs.generation import (
+    Steps,
+    generate_corridor_steps,
+    generate_rooms_steps,
+    run_steps,
+    world_from_png,
+    world_from_text,
+)
 from falter_gym.envs.quadrotor import Kinematics, Quadrotor
 from falter_gym.envs.route import Route
 from falter_gym.envs.scene import LABEL_NONE, Scene
@@ -45,6 +52,33 @@ STATE_FIELDS: tuple[str, ...] = (
 )
 _STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15, 3.15], dtype=np.float32)
 _STATE_LOW = -_STATE_LIMITS
+
+
+class _PreparedWorld:
+    """The generation of the world of world seed ``seed``, advanced a step at a time."""
+
+    def __init__(self, seed: int, steps: Steps[World]) -> None:
+        self.seed = seed
+        self._steps: Steps[World] | None = steps
+        self._world: World | None = None
+
+    def step(self) -> bool:
+        """One step of the generation; True while steps remain."""
+        if self._steps is None:
+            return False
+        try:
+            next(self._steps)
+            return True
+        except StopIteration as done:
+            self._world, self._steps = done.value, None
+            return False
+
+    def finish(self) -> World:
+        """The world, after running the steps that remain."""
+        if self._steps is not None:
+            self._world, self._steps = run_steps(self._steps), None
+        assert self._world is not None
+        return self._world
 
 
 class InfoVector(np.ndarray):
@@ -219,6 +253,9 @@ class FalterEnv(gym.Env):
             truth_cfg = dataclasses.replace(s, width=self.cfg.rgb_width, height=self.cfg.rgb_height, noise=False)
             self._truth_camera = TinyRendererBackend(self.client, truth_cfg)
         self._fixed_world: World | None = self._load_fixed_world()
+        self._preparation: _PreparedWorld | None = None  # the next reset's world, see prepare_world_step
+        #: Resets that used a world of :meth:`prepare_world_step` (finished or not when the reset came).
+        self.prepared_resets = 0
         self.world: World | None = None
         self.route: Route | None = None
         self._sensor_rng = np.random.default_rng(0)
@@ -241,13 +278,38 @@ class FalterEnv(gym.Env):
             return world_from_text(path.read_text(encoding="utf-8"), cfg.map_cell_size, cfg.world, radius, path.name)
         raise ValueError(f"map_file {path}: unknown format; allowed: .txt text map, .png floor plan")
 
-    def _make_world(self, rng: np.random.Generator) -> World:
+    def _world_steps(self, rng: np.random.Generator) -> Steps[World]:
+        """The episode's world from the world RNG, in short steps (see ``generation.Steps``)."""
         cfg, radius = self.cfg, self.vehicle.guard_radius
         if self._fixed_world is not None:
             return self._fixed_world
         if cfg.scenario == "corridor":
-            return generate_corridor(cfg.world, cfg.corridor, rng, radius)
-        return generate_rooms(cfg.world, cfg.rooms, rng, radius)
+            return (yield from generate_corridor_steps(cfg.world, cfg.corridor, rng, radius))
+        return (yield from generate_rooms_steps(cfg.world, cfg.rooms, rng, radius))
+
+    def _next_world_seed(self) -> int:
+        """The world seed the next ``reset()`` without a seed draws (from a copy of ``np_random``)."""
+        peek = np.random.Generator(type(self.np_random.bit_generator)())
+        peek.bit_generator.state = self.np_random.bit_generator.state
+        return int(peek.integers(2**31))
+
+    def prepare_world_step(self) -> bool:
+        """Do one short step (well under a millisecond) of generating the world that the next ``reset()``
+        without a seed will use; True while steps remain, False once that world is ready.
+
+        For a process that would otherwise wait (a ``GroupedSubprocVecEnv`` worker waiting for actions,
+        the main process waiting for the worker): ``reset()`` then only builds the prepared world,
+        instead of generating it. The world is the same either way (a pure function of the world seed
+        the reset draws, which a copy of ``np_random`` tells in advance), so episodes do not change.
+        A reset with a different seed, or a fixed-map scenario, does not use it.
+        """
+        if self._fixed_world is not None or self._np_random is None:
+            return False
+        prep = self._preparation
+        if prep is None:
+            seed = self._next_world_seed()
+            prep = self._preparation = _PreparedWorld(seed, self._world_steps(np.random.default_rng(seed)))
+        return prep.step()
 
     def _set_physics(self) -> None:
         pb.setGravity(0, 0, -9.81, physicsClientId=self.client)
@@ -324,8 +386,12 @@ class FalterEnv(gym.Env):
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         super().reset(seed=seed)
         self._world_seed = int(self.np_random.integers(2**31))
-        world_rng = np.random.default_rng(self._world_seed)
-        world = self._make_world(world_rng)
+        prep, self._preparation = self._preparation, None
+        if prep is not None and prep.seed == self._world_seed:
+            world = prep.finish()  # prepared (in part or in whole) while the process waited
+            self.prepared_resets += 1
+        else:
+            world = run_steps(self._world_steps(np.random.default_rng(self._world_seed)))
         if world is not self.world:
             self._build_world(world)
         self.world = world

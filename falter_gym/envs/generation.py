@@ -7,8 +7,10 @@ Heights used throughout: floor at z = 0, walls and ceiling at ``wall_height`` (3
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import cv2
 import numpy as np
@@ -42,6 +44,23 @@ OBSTACLE_COLORS: tuple[tuple[float, float, float, float], ...] = (
 )
 #: Clutter kinds a world can hold, in generation order.
 CLUTTER_KINDS: tuple[Kind, ...] = (Kind.PILLAR, Kind.BOX, Kind.TABLE, Kind.HANGING, Kind.LOW)
+
+_T = TypeVar("_T")
+#: A generation that runs in short steps: each ``next()`` does one step of it (one clutter candidate,
+#: one A* search: well under a millisecond) and the generator returns its result when done. The same
+#: code, run to the end by :func:`run_steps`, is the generation function (``generate_rooms`` ...); a
+#: process that waits for something can run it a step at a time between polls (see
+#: ``FalterEnv.prepare_world_step``), and the result is the same either way.
+Steps = Generator[None, None, _T]
+
+
+def run_steps(steps: Steps[_T]) -> _T:
+    """Run a stepwise generation to its end; its result."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
 
 
 @dataclass(frozen=True)
@@ -254,6 +273,24 @@ def finalize_world(
     rng: np.random.Generator | None = None,
 ) -> World | None:
     """Compute floor map, occupancy, route and shortest path; None when start and goal are disconnected."""
+    return run_steps(
+        finalize_world_steps(prims, size, cfg, start, goal, copter_radius, obstacles, name, start_yaw, rng)
+    )
+
+
+def finalize_world_steps(
+    prims: Primitives,
+    size: tuple[float, float],
+    cfg: WorldConfig,
+    start: np.ndarray,
+    goal: np.ndarray,
+    copter_radius: float,
+    obstacles: list[Obstacle],
+    name: str,
+    start_yaw: float | None = None,
+    rng: np.random.Generator | None = None,
+) -> Steps[World | None]:
+    """:func:`finalize_world` in :data:`Steps` (an A* search a step)."""
     res = cfg.resolution
     shape = (int(math.ceil(size[1] / res)), int(math.ceil(size[0] / res)))
     walls = np.array([k is Kind.WALL for k in prims.box_kinds], dtype=bool)
@@ -265,12 +302,16 @@ def finalize_world(
         wall_cells | rasterize(prims, shape, res, box_mask=box_block & ~walls, cylinder_mask=cyl_block), res
     )
     true_inflated = occupancy.inflated(copter_radius)
+    yield
     shortest = true_inflated.path_length_m(start, goal)
     if shortest is None:
         return None
     route = None
     for margin in cfg.route_margins:
-        route = floor_map.inflated(copter_radius + margin).shortest_path(start, goal)
+        yield
+        inflated = floor_map.inflated(copter_radius + margin)
+        yield
+        route = inflated.shortest_path(start, goal)
         if route is not None:
             break
     if route is None:
@@ -303,8 +344,8 @@ def _place_clutter(
     regions: list[tuple[float, float, float, float]],
     keep_free: list[tuple[float, float, float]],
     spans: list[tuple[float, float, float, float]],
-) -> tuple[Primitives, list[Obstacle]]:
-    """Sample clutter into ``regions`` (x0, y0, x1, y1) [m] away from walls and ``keep_free`` discs.
+) -> Steps[tuple[Primitives, list[Obstacle]]]:
+    """(:data:`Steps`, one a candidate) Sample clutter into ``regions`` (x0, y0, x1, y1) [m] away from walls and ``keep_free`` discs.
 
     ``spans`` are corridor rectangles across which hanging/low obstacles may stretch wall to wall.
     """
@@ -339,6 +380,7 @@ def _place_clutter(
             color = OBSTACLE_COLORS[int(rng.integers(len(OBSTACLE_COLORS)))]
             dims = _sample_dims(kind, cc, rng)
             for _attempt in range(20):
+                yield
                 if kind in (Kind.HANGING, Kind.LOW) and spans and rng.random() < cc.span_probability:
                     x0, y0, x1, y1 = spans[int(rng.integers(len(spans)))]
                     along_x = (x1 - x0) >= (y1 - y0)
@@ -387,6 +429,13 @@ def generate_rooms(cfg: WorldConfig, rooms: RoomsConfig, rng: np.random.Generato
     Start and goal lie in different rooms; a path of the copter's width between them is guaranteed
     (2D A* on the inflated occupancy; the world is regenerated otherwise).
     """
+    return run_steps(generate_rooms_steps(cfg, rooms, rng, copter_radius))
+
+
+def generate_rooms_steps(
+    cfg: WorldConfig, rooms: RoomsConfig, rng: np.random.Generator, copter_radius: float
+) -> Steps[World]:
+    """:func:`generate_rooms` in :data:`Steps`."""
     sx, sy = rooms.floor_size
     t, h = cfg.wall_thickness, cfg.wall_height
     min_room = rooms.room_width[0]
@@ -443,11 +492,15 @@ def generate_rooms(cfg: WorldConfig, rooms: RoomsConfig, rng: np.random.Generato
         keep = [(start[0], start[1], cfg.clutter.clearance), (goal[0], goal[1], cfg.clutter.clearance)]
         keep += [(x, y, cfg.clutter.door_clearance) for x, y in door_points]
         for _clutter_try in range(5):
-            clutter, obstacles = _place_clutter(rng, cfg, prims, (sx, sy), regions, keep, spans=[(0.0, c_lo, sx, c_hi)])
+            clutter, obstacles = yield from _place_clutter(
+                rng, cfg, prims, (sx, sy), regions, keep, spans=[(0.0, c_lo, sx, c_hi)]
+            )
             full = Primitives()
             full.extend(prims)
             full.extend(clutter)
-            world = finalize_world(full, (sx, sy), cfg, start, goal, copter_radius, obstacles, "rooms", rng=rng)
+            world = yield from finalize_world_steps(
+                full, (sx, sy), cfg, start, goal, copter_radius, obstacles, "rooms", rng=rng
+            )
             if world is not None:
                 world.rooms = room_rects
                 return world
@@ -458,6 +511,13 @@ def generate_corridor(
     cfg: WorldConfig, corridor: CorridorConfig, rng: np.random.Generator, copter_radius: float
 ) -> World:
     """A cluttered corridor along +x; start near x = 0, goal at the far end."""
+    return run_steps(generate_corridor_steps(cfg, corridor, rng, copter_radius))
+
+
+def generate_corridor_steps(
+    cfg: WorldConfig, corridor: CorridorConfig, rng: np.random.Generator, copter_radius: float
+) -> Steps[World]:
+    """:func:`generate_corridor` in :data:`Steps`."""
     length, width = corridor.length, corridor.width
     t, h = cfg.wall_thickness, cfg.wall_height
     for _ in range(cfg.max_attempts):
@@ -474,12 +534,12 @@ def generate_corridor(
         goal = np.array([length - 1.0, width / 2.0, cfg.start_height])
         keep = [(start[0], start[1], cfg.clutter.clearance), (goal[0], goal[1], 0.8)]
         region = [(2.0, 0.3, length - 1.5, width - 0.3)]
-        clutter, obstacles = _place_clutter(
+        clutter, obstacles = yield from _place_clutter(
             rng, cfg, prims, (length, width), region, keep, spans=[(0.0, 0.0, length, width)]
         )
         prims.extend(clutter)
         jitter = math.radians(min(cfg.start_yaw_jitter_deg, 15.0))
-        world = finalize_world(
+        world = yield from finalize_world_steps(
             prims,
             (length, width),
             cfg,
