@@ -25,7 +25,9 @@ Prints, each as the median and spread (inter-quartile range, min-max) over ``--r
 * ``GroupedSubprocVecEnv(inline=True, spin_s=SPIN_S)``: the first group stepped by the main process
   and both processes polling the pipe instead of sleeping in ``recv``, with 1 and with
   ``--envs-per-worker`` envs per process; and the latter over the two independent processes of the
-  same repeat (how much of what the machine allows that VecEnv delivers).
+  same repeat (how much of what the machine allows that VecEnv delivers), and against the same
+  VecEnv with ``prepare_worlds=False`` (every auto-reset generates its world; by default a process
+  prepares its envs' next worlds while it waits).
 
 Everything except the multi-process rows runs pinned to one core (``os.sched_setaffinity``); BLAS
 and OpenMP thread pools are limited to one thread, set before numpy is imported (spinning pool threads
@@ -489,7 +491,7 @@ def main() -> None:
     vec_rows: list[Row] = []
     if not args.no_vec and len(all_cores) >= 2:
         one, two, two_inline, grouped, base_rate, indep, ipc_one, ipc_two, dummy = ([] for _ in range(9))
-        spin_one, spin_group = [], []
+        spin_one, spin_group, spin_unprepared = [], [], []
         per_worker = args.envs_per_worker
         for rep in range(args.repeats):
             s = args.seed + 100_000 * rep + 30_000
@@ -501,6 +503,9 @@ def main() -> None:
             spin_one.append(bench_subproc(2, args.vec_steps, s, kind="grouped-spin"))
             spin_group.append(
                 bench_subproc(2 * per_worker, max(100, args.vec_steps // per_worker), s, kind="grouped-spin")
+            )
+            spin_unprepared.append(
+                bench_subproc(2 * per_worker, max(100, args.vec_steps // per_worker), s, kind="grouped-spin-unprepared")
             )
             ipc_one.append(bench_subproc_constant(1, args.vec_steps))
             ipc_two.append(bench_subproc_constant(2, args.vec_steps))
@@ -525,6 +530,13 @@ def main() -> None:
             Row("  its scaling over one process", "x", [a / b for a, b in zip(spin_one, base_rate)], 2),
             Row(f"GroupedSubprocVecEnv inline+spin, 2 processes x {per_worker} envs", "steps/s", spin_group, 0),
             Row("  its scaling over one process", "x", [a / b for a, b in zip(spin_group, base_rate)], 2),
+            Row(
+                f"  the same, worlds not prepared while waiting ({per_worker} envs x 2)",
+                "steps/s",
+                spin_unprepared,
+                0,
+            ),
+            Row("  prepared over not prepared", "x", [a / b for a, b in zip(spin_group, spin_unprepared)], 2),
             Row("SubprocVecEnv of a no-work env, 1 worker (IPC only)", "steps/s", ipc_one, 0),
             Row("SubprocVecEnv of a no-work env, 2 workers (IPC only)", "steps/s", ipc_two, 0),
             Row("2 independent processes, no IPC: total steps/s", "steps/s", indep, 0),
