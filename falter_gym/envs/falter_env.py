@@ -179,6 +179,11 @@ class FalterEnv(gym.Env):
     Hovering at rest at the world's start (1.5 m above the floor), facing the first route leg
     +/- `world.start_yaw_jitter_deg`. `reset(seed=s)` fixes the world and all episode randomness.
 
+    Most of a `reset()` is generating the new world. A process with time to spare can generate it in
+    advance: `env.unwrapped.prepare_world_step()` does a short step of generating the world of the next
+    `reset()` without a seed, and the reset then only builds it (the same world; `GroupedSubprocVecEnv`
+    does this while its processes wait).
+
     ## Info
 
     `is_success`, `collision`, `path_length` (flown so far, m), `shortest_path_length` (2D A* on the true
