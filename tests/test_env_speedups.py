@@ -244,6 +244,15 @@ def test_prepared_worlds_give_the_episodes_of_generated_ones():
         for steps in (None, 3, 0, None):
             assert _episode(prepared, steps, None) == _episode(plain, 0, None)
         assert prepared.unwrapped.prepared_resets == 3
+        # a preparation for a given seed: used by the reset with that seed only
+        while prepared.unwrapped.prepare_world_step(seed=41):
+            pass
+        assert _episode(prepared, 0, 40) == _episode(plain, 0, 40)
+        assert prepared.unwrapped.prepared_resets == 3
+        for _ in range(5):
+            prepared.unwrapped.prepare_world_step(seed=41)
+        assert _episode(prepared, 0, 41) == _episode(plain, 0, 41)
+        assert prepared.unwrapped.prepared_resets == 4
         assert plain.unwrapped.prepared_resets == 0
     finally:
         plain.close()

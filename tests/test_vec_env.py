@@ -146,6 +146,24 @@ def test_make_vec_env_grouped_and_bad_name() -> None:
         make_vec_env(spec, 2, "train", 0, "threads")
 
 
+def test_training_envs_prepare_the_worlds_of_their_seeded_resets() -> None:
+    """``make_vec_env``'s envs reset with the split's seeds (``SplitSeeds``): a ``GroupedSubprocVecEnv``
+    prepares the worlds of exactly those resets, and the episodes equal a ``DummyVecEnv``'s."""
+    from falter_gym.agents.config import EnvSpec
+    from falter_gym.agents.envs import make_vec_env
+
+    spec = EnvSpec(max_episode_steps=30)
+    ref = _run(make_vec_env(spec, 4, "train", 0, "dummy"))
+    venv = make_vec_env(spec, 4, "train", 0, "spin")
+    try:
+        assert isinstance(venv, GroupedSubprocVecEnv)
+        got = _run(venv, close=False)
+        assert sum(venv.get_attr("prepared_resets")) > 0
+    finally:
+        venv.close()
+    assert _same_runs(got, ref, exact_rewards_from=0) >= 4
+
+
 def test_grouped_handles_plain_box_observations_and_frees_its_shared_block() -> None:
     """An unstructured (Box) observation and a Discrete action space pass the shared buffers like a
     DummyVecEnv's, auto-resets included; closing unlinks the shared-memory block."""

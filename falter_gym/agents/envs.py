@@ -37,6 +37,12 @@ class SplitSeeds(gym.Wrapper):
     def restart(self) -> None:
         self.count = 0
 
+    def prepare_world_step(self) -> bool:
+        """One step of preparing the world of the next reset, with the seed it will pass
+        (``FalterEnv.prepare_world_step``); False when there is nothing (more) to prepare."""
+        prepare = getattr(self.env.unwrapped, "prepare_world_step", None)
+        return bool(prepare(seed=self.next_seed())) if prepare is not None else False
+
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         if seed is None:
             seed = self.next_seed()

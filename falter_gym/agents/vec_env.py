@@ -191,6 +191,15 @@ def _aligned(n_bytes: int, to: int = 64) -> int:
     return -(-n_bytes // to) * to
 
 
+def _preparer(env: gym.Env) -> Callable[[], bool] | None:
+    """The outermost ``prepare_world_step`` of ``env`` and its wrappers (a wrapper that sets the reset seeds,
+    as ``falter_gym.agents.envs.SplitSeeds``, prepares for them), or None."""
+    try:
+        return env.get_wrapper_attr("prepare_world_step")
+    except AttributeError:
+        return None
+
+
 class _Group:
     """One process's share of a :class:`GroupedSubprocVecEnv`: envs ``first .. first + len - 1``, stepped
     one after another by SB3's ``DummyVecEnv`` rules (auto-reset, ``terminal_observation``,
@@ -198,16 +207,15 @@ class _Group:
     A ``DummyVecEnv`` of the envs answers the attribute and method calls.
 
     With ``prepare_worlds``, :meth:`idle_step` prepares, a short step at a time, the world each env's
-    next auto-reset will generate (envs with a ``prepare_world_step`` method, as ``FalterEnv``), so the
-    reset in a later ``step`` only builds it: the process does it while it waits for a command."""
+    next auto-reset will generate (envs with a ``prepare_world_step`` method, as ``FalterEnv``, or a
+    wrapper with one), so the reset in a later ``step`` only builds it: the process does it while it
+    waits for a command."""
 
     def __init__(self, env_fns: list[Callable[[], gym.Env]], first: int, prepare_worlds: bool = False) -> None:
         self.venv = DummyVecEnv(env_fns)
         self.first = first
         self.buffers: _SharedBuffers | None = None
-        self._preparers: list[Callable[[], bool] | None] = [
-            getattr(env.unwrapped, "prepare_world_step", None) if prepare_worlds else None for env in self.venv.envs
-        ]
+        self._preparers = [_preparer(env) if prepare_worlds else None for env in self.venv.envs]
         self._unprepared: list[int] = []  # envs whose next world may still need steps, in order
 
     def _needs_world(self, j: int) -> None:

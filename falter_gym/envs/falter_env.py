@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 import pybullet as pb
 from gymnasium import spaces
+from gymnasium.utils import seeding
 
 from falter_gym.envs.config import EnvConfig, load_env_config
 from falter_gym.envs.generation import (
@@ -54,10 +55,17 @@ _STATE_LIMITS = np.array([100.0] * 6 + [20.0] * 3 + [50.0, 20.0, 1.0, 1.0, 3.15,
 _STATE_LOW = -_STATE_LIMITS
 
 
-class _PreparedWorld:
-    """The generation of the world of world seed ``seed``, advanced a step at a time."""
+def _world_seed_of(seed: int) -> int:
+    """The world seed ``reset(seed=seed)`` draws: the first draw of the ``np_random`` the seed makes."""
+    return int(seeding.np_random(seed)[0].integers(2**31))
 
-    def __init__(self, seed: int, steps: Steps[World]) -> None:
+
+class _PreparedWorld:
+    """The generation of the world of world seed ``seed`` (for a reset with seed ``request``), advanced a
+    step at a time."""
+
+    def __init__(self, request: int | None, seed: int, steps: Steps[World]) -> None:
+        self.request = request
         self.seed = seed
         self._steps: Steps[World] | None = steps
         self._world: World | None = None
@@ -180,9 +188,9 @@ class FalterEnv(gym.Env):
     +/- `world.start_yaw_jitter_deg`. `reset(seed=s)` fixes the world and all episode randomness.
 
     Most of a `reset()` is generating the new world. A process with time to spare can generate it in
-    advance: `env.unwrapped.prepare_world_step()` does a short step of generating the world of the next
-    `reset()` without a seed, and the reset then only builds it (the same world; `GroupedSubprocVecEnv`
-    does this while its processes wait).
+    advance: `env.unwrapped.prepare_world_step(seed)` does a short step of generating the world of the
+    next `reset(seed=seed)` (or of the next reset without a seed), and the reset then only builds it
+    (the same world; `GroupedSubprocVecEnv` does this while its processes wait).
 
     ## Info
 
@@ -298,22 +306,26 @@ class FalterEnv(gym.Env):
         peek.bit_generator.state = self.np_random.bit_generator.state
         return int(peek.integers(2**31))
 
-    def prepare_world_step(self) -> bool:
-        """Do one short step (well under a millisecond) of generating the world that the next ``reset()``
-        without a seed will use; True while steps remain, False once that world is ready.
+    def prepare_world_step(self, seed: int | None = None) -> bool:
+        """Do one short step (well under a millisecond) of generating the world that the next
+        ``reset(seed=seed)`` will use (``seed=None``: the next reset without a seed); True while steps
+        remain, False once that world is ready.
 
         For a process that would otherwise wait (a ``GroupedSubprocVecEnv`` worker waiting for actions,
         the main process waiting for the worker): ``reset()`` then only builds the prepared world,
-        instead of generating it. The world is the same either way (a pure function of the world seed
-        the reset draws, which a copy of ``np_random`` tells in advance), so episodes do not change.
-        A reset with a different seed, or a fixed-map scenario, does not use it.
+        instead of generating it. The world is the same either way: a pure function of the world seed
+        the reset draws, which is known in advance (from ``seed``, or from a copy of ``np_random``), so
+        episodes do not change. A reset with another seed, or a fixed-map scenario, does not use it;
+        a call for another seed starts over.
         """
-        if self._fixed_world is not None or self._np_random is None:
+        if self._fixed_world is not None or (seed is None and self._np_random is None):
             return False
         prep = self._preparation
-        if prep is None:
-            seed = self._next_world_seed()
-            prep = self._preparation = _PreparedWorld(seed, self._world_steps(np.random.default_rng(seed)))
+        if prep is None or prep.request != seed:
+            world_seed = self._next_world_seed() if seed is None else _world_seed_of(seed)
+            prep = self._preparation = _PreparedWorld(
+                seed, world_seed, self._world_steps(np.random.default_rng(world_seed))
+            )
         return prep.step()
 
     def _set_physics(self) -> None:
