@@ -260,24 +260,6 @@ def blocks_2d(prims: Primitives, wall_height: float, vertical_clearance: float) 
     return box_mask, cgap < vertical_clearance
 
 
-def finalize_world(
-    prims: Primitives,
-    size: tuple[float, float],
-    cfg: WorldConfig,
-    start: np.ndarray,
-    goal: np.ndarray,
-    copter_radius: float,
-    obstacles: list[Obstacle],
-    name: str,
-    start_yaw: float | None = None,
-    rng: np.random.Generator | None = None,
-) -> World | None:
-    """Compute floor map, occupancy, route and shortest path; None when start and goal are disconnected."""
-    return run_steps(
-        finalize_world_steps(prims, size, cfg, start, goal, copter_radius, obstacles, name, start_yaw, rng)
-    )
-
-
 def finalize_world_steps(
     prims: Primitives,
     size: tuple[float, float],
@@ -290,7 +272,8 @@ def finalize_world_steps(
     start_yaw: float | None = None,
     rng: np.random.Generator | None = None,
 ) -> Steps[World | None]:
-    """:func:`finalize_world` in :data:`Steps` (an A* search a step)."""
+    """Compute floor map, occupancy, route and shortest path; None when start and goal are disconnected.
+    In :data:`Steps` (an A* search a step; :func:`run_steps` runs them all)."""
     res = cfg.resolution
     shape = (int(math.ceil(size[1] / res)), int(math.ceil(size[0] / res)))
     walls = np.array([k is Kind.WALL for k in prims.box_kinds], dtype=bool)
@@ -641,7 +624,7 @@ def world_from_grid(
         return np.array([cx, cy, cfg.start_height])
 
     s, g = marker("S", start), marker("G", goal)
-    world = finalize_world(prims, size, cfg, s, g, copter_radius, obstacles, name)
+    world = run_steps(finalize_world_steps(prims, size, cfg, s, g, copter_radius, obstacles, name))
     if world is None:
         occ = FloorMap(
             rasterize(
