@@ -328,3 +328,29 @@ def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
     assert float(np.linalg.norm(frozen["position"][:2] - [3.25, 4.68])) < 0.5  # still beside its start
     squeezed, _ = fly(0.0)
     assert squeezed["is_success"] and not squeezed["collision"]
+
+
+def test_observed_height_change_keeps_height_beside_an_unobserved_low_obstacle():
+    """Held-out world 10^6 + 110: flying over at the upper band beside a low obstacle (top 1.78 m), the
+    expert descends in place to the nominal band although the obstacle lies under the copter's disc, 0.2 m
+    from its centre: the camera never observed those cells at that height (the obstacle's own top
+    occluded them), and the start check looks only at the centre cell. With ``observed_height_change`` the
+    whole disc must be observed in the target band, so it keeps its height there and reaches the goal."""
+
+    def fly(observed: bool) -> tuple[dict, int]:
+        env = gym.make("falter_gym/Rooms-v0", max_episode_steps=200)
+        expert = FalterExpert.from_env(env, load_expert_config("default", observed_height_change=observed))
+        obs, info = env.reset(seed=1_000_110)
+        state, done, steps = None, False, 0
+        while not done:
+            action, state = expert.predict(obs, state)
+            obs, _, terminated, truncated, info = env.step(action)
+            done, steps = terminated or truncated, steps + 1
+        env.close()
+        return info, steps
+
+    assert load_expert_config("default").observed_height_change is False  # off: see the README (issue 3)
+    blind, steps = fly(False)
+    assert blind["collision"] and steps == 115 and 1.85 < blind["position"][2] < 1.95  # sat down on its top
+    observed, _ = fly(True)
+    assert observed["is_success"] and not observed["collision"]

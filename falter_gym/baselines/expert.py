@@ -109,6 +109,12 @@ class ExpertConfig:
         "of an obstacle it flew under: its far part was never seen)",
         low=0.0,
     )
+    observed_height_change: bool = param(
+        False,
+        "a height change in place needs the copter's whole disc (radius copter_width / 2) observed in the "
+        "target band, not only the cell under its centre (an obstacle beside or under it, occluded when it "
+        "was seen, stays unobserved); fewer collisions, more timeouts (session 8, off by default)",
+    )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
     )
@@ -999,6 +1005,10 @@ class FalterExpert:
         grid = frame.inflated(band, occ, radius, hidden)
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
         origin: tuple[int, ...] | None = None
+        if not squeeze and c.observed_height_change and hidden is not None:
+            dist = self._cone_geometry(occ.shape[0])[3]
+            if (hidden & (dist <= cam.copter_width / 2.0)).any():
+                return None  # a height change in place sweeps the copter's disc: all of it observed in the band
         if grid[start]:
             if not squeeze:
                 return None
