@@ -113,7 +113,8 @@ class ExpertConfig:
         False,
         "a height change in place needs the copter's whole disc (radius copter_width / 2) observed in the "
         "target band, not only the cell under its centre (an obstacle beside or under it, occluded when it "
-        "was seen, stays unobserved); fewer collisions, more timeouts (session 8, off by default)",
+        "was seen, stays unobserved); not after squeeze_after frames without a path; fewer collisions, "
+        "more timeouts (session 8, off by default)",
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
@@ -758,6 +759,7 @@ class FalterExpert:
                             frame,
                             squeeze=k == memory.band,
                             climb=bool(k) and c.band_centres[k] > height,
+                            observed=c.observed_height_change and memory.frozen < c.squeeze_after,
                         )
                         if path_xy is not None:
                             memory.margin = margin
@@ -987,6 +989,7 @@ class FalterExpert:
         frame: _FrameCache | None = None,
         squeeze: bool = True,
         climb: bool = False,
+        observed: bool = False,
     ) -> np.ndarray | None:
         """Waypoints ``(K, 2)`` [m] of the map path from ``p`` toward ``wp_odom`` in one height band, or None.
 
@@ -995,7 +998,8 @@ class FalterExpert:
         copter's radius) may still plan out; without it (a band the copter would change height into, in
         place) the start must be clear with the full margin. With ``climb`` (a band above the copter) and
         ``climb_blind``, the copter's own disc counts as observed in it (its camera cannot look straight
-        up) unless an obstacle is mapped in it within ``climb_blind_distance``."""
+        up) unless an obstacle is mapped in it within ``climb_blind_distance``. With ``observed`` (and not
+        ``squeeze``) every cell of the copter's disc must be observed in the band, not only its centre."""
         c, cam = self.cfg, self.camera
         frame = frame if frame is not None else _FrameCache()
         view = frame.views.get(band)
@@ -1005,7 +1009,7 @@ class FalterExpert:
         grid = frame.inflated(band, occ, radius, hidden)
         start = tuple(int(v) for v in omap.to_cell(p) - lo)
         origin: tuple[int, ...] | None = None
-        if not squeeze and c.observed_height_change and hidden is not None:
+        if not squeeze and observed and hidden is not None:
             dist = self._cone_geometry(occ.shape[0])[3]
             if (hidden & (dist <= cam.copter_width / 2.0)).any():
                 return None  # a height change in place sweeps the copter's disc: all of it observed in the band
