@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -304,6 +306,20 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
+def _fly_episode(seed: int, max_steps: int, **expert_overrides: Any) -> tuple[dict, int]:
+    """One Rooms-v0 episode of the default expert with ``expert_overrides``: the last info and the steps."""
+    env = gym.make("falter_gym/Rooms-v0", max_episode_steps=max_steps)
+    expert = FalterExpert.from_env(env, load_expert_config("default", **expert_overrides))
+    obs, info = env.reset(seed=seed)
+    state, done, steps = None, False, 0
+    while not done:
+        action, state = expert.predict(obs, state)
+        obs, _, terminated, truncated, info = env.step(action)
+        done, steps = terminated or truncated, steps + 1
+    env.close()
+    return info, steps
+
+
 def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
     """Held-out world 10^6 + 147: a hanging box right behind a door leaves 0.93 m beside it, wider than the
     env's feasibility check (2 x 0.38 m) but closed at the planner's normal clearance (2 x (0.38 + 0.07) m).
@@ -311,16 +327,7 @@ def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
     limit; with it it squeezes through after ``squeeze_after`` frames without a path."""
 
     def fly(squeeze: float | None) -> tuple[dict, int]:
-        env = gym.make("falter_gym/Rooms-v0", max_episode_steps=400)
-        expert = FalterExpert.from_env(env, load_expert_config("default", squeeze_margin=squeeze))
-        obs, info = env.reset(seed=1_000_147)
-        state, done, steps = None, False, 0
-        while not done:
-            action, state = expert.predict(obs, state)
-            obs, _, terminated, truncated, info = env.step(action)
-            done, steps = terminated or truncated, steps + 1
-        env.close()
-        return info, steps
+        return _fly_episode(1_000_147, 400, squeeze_margin=squeeze)
 
     assert load_expert_config("default").squeeze_margin is None  # off: see the README (issue 3, session 7)
     frozen, steps = fly(None)
@@ -338,16 +345,7 @@ def test_observed_height_change_keeps_height_beside_an_unobserved_low_obstacle()
     whole disc must be observed in the target band, so it keeps its height there and reaches the goal."""
 
     def fly(observed: bool) -> tuple[dict, int]:
-        env = gym.make("falter_gym/Rooms-v0", max_episode_steps=200)
-        expert = FalterExpert.from_env(env, load_expert_config("default", observed_height_change=observed))
-        obs, info = env.reset(seed=1_000_110)
-        state, done, steps = None, False, 0
-        while not done:
-            action, state = expert.predict(obs, state)
-            obs, _, terminated, truncated, info = env.step(action)
-            done, steps = terminated or truncated, steps + 1
-        env.close()
-        return info, steps
+        return _fly_episode(1_000_110, 200, observed_height_change=observed)
 
     assert load_expert_config("default").observed_height_change is False  # off: see the README (issue 3)
     blind, steps = fly(False)
