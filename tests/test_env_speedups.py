@@ -10,6 +10,8 @@
 
 from __future__ import annotations
 
+import hashlib
+
 import gymnasium as gym
 import numpy as np
 import pybullet as pb
@@ -193,6 +195,21 @@ def test_touching_reports_the_contacts_of_one_body_per_primitive(two_scenes):
     assert contacts > 50 and boundary > 20
 
 
+#: sha256 (first 16 hex digits) of boxes, cylinders, route, occupancy, start, goal and shortest path length
+#: of ``generate_rooms`` seeds 0-4, computed with the generator before it ran in steps (commit eaf65f6).
+_ROOMS_DIGESTS = ("36c3e444b5134683", "7d2737143033e660", "dcec0ade24477e80", "005d10ba9d2a8c18", "213771573398cfd2")
+
+
+def _world_digest(world) -> str:
+    h = hashlib.sha256()
+    for a in (world.primitives.boxes, world.primitives.cylinders, world.route, world.occupancy.occupancy):
+        h.update(np.ascontiguousarray(a).tobytes())
+    for a in (world.start, world.goal):
+        h.update(np.ascontiguousarray(a).tobytes())
+    h.update(repr(world.shortest_path_length).encode())
+    return h.hexdigest()[:16]
+
+
 def test_stepwise_generation_is_the_generation():
     for seed in range(5):
         world = generate_rooms(WorldConfig(), RoomsConfig(), np.random.default_rng(seed), RADIUS)
@@ -206,6 +223,7 @@ def test_stepwise_generation_is_the_generation():
                 stepped = done.value
                 break
         assert n >= 10  # one step a clutter candidate and an A* search: many short steps
+        assert _world_digest(stepped) == _ROOMS_DIGESTS[seed]  # the worlds of before the steps, bit for bit
         np.testing.assert_array_equal(stepped.primitives.boxes, world.primitives.boxes)
         np.testing.assert_array_equal(stepped.occupancy.occupancy, world.occupancy.occupancy)
         np.testing.assert_array_equal(stepped.route, world.route)

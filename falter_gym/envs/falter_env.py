@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -302,9 +303,7 @@ class FalterEnv(gym.Env):
 
     def _next_world_seed(self) -> int:
         """The world seed the next ``reset()`` without a seed draws (from a copy of ``np_random``)."""
-        peek = np.random.Generator(type(self.np_random.bit_generator)())
-        peek.bit_generator.state = self.np_random.bit_generator.state
-        return int(peek.integers(2**31))
+        return int(copy.deepcopy(self.np_random).integers(2**31))
 
     def prepare_world_step(self, seed: int | None = None) -> bool:
         """Do one short step (well under a millisecond) of generating the world that the next

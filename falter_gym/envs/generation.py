@@ -328,7 +328,8 @@ def _place_clutter(
     keep_free: list[tuple[float, float, float]],
     spans: list[tuple[float, float, float, float]],
 ) -> Steps[tuple[Primitives, list[Obstacle]]]:
-    """(:data:`Steps`, one a candidate) Sample clutter into ``regions`` (x0, y0, x1, y1) [m] away from walls and ``keep_free`` discs.
+    """Sample clutter into ``regions`` (x0, y0, x1, y1) [m] away from walls and ``keep_free`` discs, in
+    :data:`Steps` (a clutter candidate a step).
 
     ``spans`` are corridor rectangles across which hanging/low obstacles may stretch wall to wall.
     """
