@@ -96,8 +96,10 @@ def test_evaluate_policy_runs_unchanged_on_a_vec_env():
 
 
 def test_brakes_when_the_view_is_blocked():
+    """Everything at the minimum depth: no free rectangle, so it brakes and turns (without its looks:
+    the default first climbs in place to look over the wall of points, :func:`test_a_look_...`)."""
     env = gym.make("falter_gym/Rooms-v0").unwrapped
-    expert = FalterExpert.from_env(env)
+    expert = FalterExpert.from_env(env, load_expert_config("default", look_changes=0))
     depth = np.zeros((1, 48, 64), np.uint8)  # everything at 0.9 m
     state = np.zeros(15, np.float32)
     state[12] = 1.0
@@ -238,10 +240,9 @@ def test_vertical_decision_judges_the_obstacle_not_the_walls_and_asks_to_back_of
     """A hanging obstacle across the straight corridor 2 m ahead, mapped at cruise height only. Seen free
     beneath (band 1): passing under is clear, even with a known wall cell inside the corridor before it
     (walls are full height and must not count as the obstacle). Never seen above (band 2): not clear.
-    The same obstacle 0.6 m ahead with nothing seen beneath or above: not clear, and the copter must back
-    off until the nearer of the two bands' edges (band 1's top at 0.95 m; band 2's bottom at 2.05 m
-    needs more) is inside the camera's view from 1.42 m: (1.42 - 0.95) / tan(21.5 deg) + 0.1 - 0.6 =
-    0.70 m."""
+    The same obstacle 0.6 m ahead with nothing seen beneath or above: not clear, both gaps unobserved, and
+    the copter must back off until a band's edge is inside the camera's view from 1.42 m: band 1's top at
+    0.95 m from (1.42 - 0.95) / tan(21.5 deg) + 0.1 - 0.6 = 0.70 m; band 2's bottom at 2.05 m from further."""
     from falter_gym.baselines.expert import _FrameCache
 
     env = gym.make("falter_gym/Rooms-v0")
@@ -258,7 +259,9 @@ def test_vertical_decision_judges_the_obstacle_not_the_walls_and_asks_to_back_of
     clears2, back2 = expert._other_bands_clear(omap2, p, target, 35, 1.5, _FrameCache())
     assert clears2 == {1: False, 2: False}
     eye = 1.5 + expert.camera.camera_offset[2]
-    assert back2 == pytest.approx((eye - 0.95) / np.tan(np.radians(21.5)) + 0.1 - 0.6, abs=0.11)
+    assert set(back) == {2} and set(back2) == {1, 2}  # the unobserved gaps: band 1 was seen in the first
+    assert back2[1] == pytest.approx((eye - 0.95) / np.tan(np.radians(21.5)) + 0.1 - 0.6, abs=0.11)
+    assert back2[2] > back2[1]
     env.close()
 
 
@@ -352,3 +355,23 @@ def test_observed_height_change_keeps_height_beside_an_unobserved_low_obstacle()
     assert blind["collision"] and steps == 115 and 1.85 < blind["position"][2] < 1.95  # sat down on its top
     observed, _ = fly(True)
     assert observed["is_success"] and not observed["collision"]
+
+
+def test_a_look_over_a_low_box_before_a_door_finds_the_way():
+    """Held-out world 10^6 + 500245: a low box (top 1.44 m) stands between the start and the door 1.3 m
+    away, the goal behind the door. Beside the box the door is closed at the planner's clearance, and the
+    camera at cruise height never sees over the box, so the upper band there stays unobserved; the start
+    leaves no trail to back off along. With ``look_changes`` the expert climbs in place into that band
+    (mode "look"), sees over the box and flies over it; without, it brakes and turns until the limit."""
+    looked, steps = _fly_episode(1_500_245, 300)
+    assert looked["is_success"] and not looked["collision"] and steps < 150
+    blind, steps = _fly_episode(1_500_245, 300, look_changes=0)
+    assert not blind["is_success"] and not blind["collision"] and steps == 300
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    obs, _ = env.reset(seed=1_500_245)
+    memory = expert.new_memory(0)
+    first = expert.plan(obs["depth"], obs["state"], memory)
+    assert first.mode == "look" and first.extra["band"] == 2 and first.action[2] > 0.5
+    assert first.action[0] == 0.0 and first.action[1] == 0.0 and memory.looks == 1
+    env.close()

@@ -87,11 +87,25 @@ class ExpertConfig:
         "close to observe the gap of (the target unreachable meanwhile; 0 = never)",
         low=0,
     )
+    look_changes: int = param(
+        2,
+        "times per episode the copter changes height in place into the band of an unobserved gap under/over "
+        "the obstacle in its way, to look through it (before backing off to look; 0 = never)",
+        low=0,
+    )
+    look_frames: int = param(30, "frames a height change to look lasts at most", low=1)
     backtrack_speed: float = param(0.3, "speed of the retreat, fraction of max_speed", low=0.05, high=1.0)
     escape_radius: float = param(
         0.4, "a start inside a mapped obstacle's inflation plans out via the nearest free cell this near [m]", low=0.0
     )
     plan_ahead: float = param(3.0, "plan toward a point this far along the waypoint's direction [m]", low=0.5)
+    ahead_detour: float | None = param(
+        1.0,
+        "a map path to the plan-ahead point longer than the waypoint's own path plus the distance between the "
+        "two by more than this [m] is dropped for the waypoint's (the point beyond the waypoint may lie behind "
+        "a wall the route turns at; None: always the plan-ahead point)",
+        low=0.0,
+    )
     known_space_only: bool = param(True, "plan only through floor cells the camera has looked through")
     prefer_reachable_band: bool = param(
         True,
@@ -223,6 +237,11 @@ class ExpertMemory:
     probes: int = 0
     """Retreats made to observe a gap under/over an obstacle (``probe_retreats``)."""
     frozen: int = 0
+    looks: int = 0
+    """Height changes made to look through an unobserved gap (``look_changes``)."""
+    look_height: float | None = None
+    """Height [m] of the look under way (None: none)."""
+    look_frames: int = 0
     """Map-planner frames without a path since it last flew with a normal margin (``squeeze_after``)."""
 
 
@@ -319,6 +338,11 @@ def _tilt(roll: float, pitch: float) -> np.ndarray:
     """Rotation ``Ry(pitch) Rx(roll)`` (3, 3) from the tilted body frame to the yaw frame; angles [rad]."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
     return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
+
+
+def _path_length(p: np.ndarray, path_xy: np.ndarray) -> float:
+    """Length [m] of the polyline from ``p`` (2,) through the waypoints ``path_xy`` (K, 2) [m]."""
+    return float(np.linalg.norm(np.diff(np.vstack([p, path_xy]), axis=0), axis=1).sum())
 
 
 def _wrap(a: float) -> float:
@@ -701,6 +725,10 @@ class FalterExpert:
             retreat = self._retreat(p, height, memory)
             if retreat is not None:
                 return PlanResult(retreat, binary, mode="backtrack")
+        if memory.look_height is not None:
+            if abs(memory.look_height - height) > c.height_tolerance and memory.look_frames < c.look_frames:
+                return PlanResult(self._look(wp, height, memory), binary, mode="look")
+            memory.look_height = None
         if not memory.trail or math.dist(memory.trail[-1][:2], p) >= c.map_resolution:
             memory.trail.append((float(p[0]), float(p[1]), height))
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
@@ -725,7 +753,8 @@ class FalterExpert:
             + [k for k in range(1, len(c.band_centres)) if k != memory.band]
         )
         frame = _FrameCache()  # band windows and their inflations, this frame
-        clears, look_back = self._other_bands_clear(omap, p, targets[0], half, height, frame)
+        clears, unobserved = self._other_bands_clear(omap, p, targets[0], half, height, frame)
+        look_back = max(0.0, min(unobserved.values(), default=0.0))
         if c.vertical_first:
             clear = sorted((k for k, ok in clears.items() if ok), key=lambda k: (k != memory.band, k))
             order = clear + [k for k in order if k not in clear]
@@ -736,7 +765,27 @@ class FalterExpert:
                 if k and k != memory.band and not clears[k]:
                     continue
                 path_xy = None
-                for target in targets:
+
+                def search(target: np.ndarray, margin: float, k: int = k, require: bool = require) -> np.ndarray | None:
+                    prev = memory.path if (k == memory.band and margin == memory.margin) else None
+                    return self._band_path(
+                        omap,
+                        k,
+                        p,
+                        target,
+                        half,
+                        (cam.copter_width / 2.0 + margin) / res,
+                        prev,
+                        memory.side,
+                        require,
+                        memory.yaw,
+                        frame,
+                        squeeze=k == memory.band,
+                        climb=bool(k) and c.band_centres[k] > height,
+                        observed=c.observed_height_change and memory.frozen < c.squeeze_after,
+                    )
+
+                for i, target in enumerate(targets):
                     ladder = (c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)
                     if c.squeeze_margin is not None and memory.frozen >= c.squeeze_after:
                         ladder = (*ladder, c.squeeze_margin)
@@ -744,26 +793,17 @@ class FalterExpert:
                     if memory.path is not None and k == memory.band:  # keep the current detour's margin first
                         ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
                     for margin in ladder:
-                        prev = memory.path if (k == memory.band and margin == memory.margin) else None
-                        path_xy = self._band_path(
-                            omap,
-                            k,
-                            p,
-                            target,
-                            half,
-                            (cam.copter_width / 2.0 + margin) / res,
-                            prev,
-                            memory.side,
-                            require,
-                            memory.yaw,
-                            frame,
-                            squeeze=k == memory.band,
-                            climb=bool(k) and c.band_centres[k] > height,
-                            observed=c.observed_height_change and memory.frozen < c.squeeze_after,
-                        )
+                        path_xy = search(target, margin)
                         if path_xy is not None:
                             memory.margin = margin
                             break
+                    if path_xy is not None and i + 1 < len(targets) and c.ahead_detour is not None:
+                        # The plan-ahead point extrapolates the waypoint's direction: where the route turns
+                        # at the waypoint it may lie behind a wall, reached only the long way round.
+                        alt = search(targets[-1], memory.margin)
+                        slack = float(np.linalg.norm(target - targets[-1])) + c.ahead_detour
+                        if alt is not None and _path_length(p, path_xy) > _path_length(p, alt) + slack:
+                            path_xy = alt
                     if path_xy is not None:
                         break
                 if path_xy is not None:
@@ -772,6 +812,18 @@ class FalterExpert:
             if best is not None:
                 break
         reachable = best is not None and require
+        if not reachable and unobserved and memory.looks < c.look_changes:
+            # The gap under/over the obstacle in the way is unobserved: change height in place to the
+            # band of that gap, where the camera looks straight through it (a descent sees under a hanging
+            # obstacle from any distance, where backing off to see it may take more room than there is).
+            for k in sorted(unobserved):
+                if self._band_path(
+                    omap, k, p, p, half, (cam.copter_width / 2.0 + c.min_margin) / res, yaw=memory.yaw,
+                    frame=frame, squeeze=False, climb=c.band_centres[k] > height, observed=True,
+                ) is not None:  # fmt: skip
+                    memory.looks += 1
+                    memory.look_height, memory.look_frames = c.band_centres[k], 0
+                    return PlanResult(self._look(wp, height, memory), binary, mode="look", extra={"band": k})
         if not reachable and look_back > 0.0 and memory.probes < c.probe_retreats and len(memory.trail) > 1:
             # The target is out of reach in every band, and the gap under/over the obstacle in the way
             # is unobserved because the camera came too close to look under/over it: back off and look.
@@ -801,7 +853,9 @@ class FalterExpert:
         dz = target_h - height
         bearing = math.atan2(d_xy[1], d_xy[0])
         if abs(dz) > c.height_tolerance:
-            # Change height first, in place (the memory says this cell is free in the target band).
+            # Change height first, in place (the memory says this cell is free in the target band); a
+            # brake after it holds the height it has reached.
+            memory.brake_height = None
             up = c.vertical_gain * dz / cam.max_speed
             action = np.array([0.0, 0.0, up, c.yaw_gain * bearing / cam.max_yaw_rate], dtype=np.float32)
             return PlanResult(np.clip(action, -1.0, 1.0), binary, mode="climb", extra={"band": memory.band})
@@ -837,15 +891,15 @@ class FalterExpert:
 
     def _other_bands_clear(
         self, omap: ObstacleMap, p: np.ndarray, target: np.ndarray, half: int, height: float, frame: _FrameCache
-    ) -> tuple[dict[int, bool], float]:
+    ) -> tuple[dict[int, bool], dict[int, float]]:
         """Per band ``k >= 1``: True if the straight corridor toward ``target`` is blocked at cruise height
         by something that the memory has seen is absent at band ``k``'s height (a hanging or low obstacle,
         not a full-height one). Only the first obstacle along the corridor is judged, up to the copter's
         width past its far side; known walls never count as it.
 
-        Also how far [m] the copter, at ``height`` [m], must back off to see a band under/over the obstacle
-        within the camera's vertical field of view, where a band is not mapped as occupied there but
-        unobserved: the least such distance over those bands (0 when there is none)."""
+        Also, per band that is not mapped as occupied at that obstacle but unobserved there, how far [m]
+        the copter, at ``height`` [m], must back off to see the band under/over the obstacle within the
+        camera's vertical field of view (<= 0: it is far enough already)."""
         c, cam = self.cfg, self.camera
         others = range(1, len(c.band_centres))
         occ0, lo = frame.window(omap, 0, p, half, c.map_min_hits)
@@ -859,7 +913,7 @@ class FalterExpert:
         if omap.known is not None:  # walls are full height: judge only the clutter in the corridor
             blocked &= ~self._known_window(omap, lo, occ0.shape[0], frame)
         if not blocked.any():
-            return dict.fromkeys(others, False), 0.0
+            return dict.fromkeys(others, False), {}
         # Only the first obstacle on the corridor counts (the next one may need another height): its
         # blocked cells up to the first gap along the corridor wider than the copter.
         rr, cc = self._window_index(occ0.shape[0])
@@ -869,7 +923,8 @@ class FalterExpert:
         gap = np.flatnonzero(np.diff(d) > width)
         end = d[gap[0]] if len(gap) else d[-1]
         first = blocked & (along <= end + width / 2.0)  # the first obstacle's cells
-        out, backs = {}, []
+        out: dict[int, bool] = {}
+        backs: dict[int, float] = {}
         near = float(d[0]) * c.map_resolution  # [m] to the obstacle's nearest cell
         eye = height + cam.camera_offset[2]
         tan_half = math.tan(math.radians(cam.vfov_deg / 2.0))
@@ -883,8 +938,8 @@ class FalterExpert:
             if not out[k]:  # the band's edge nearest the camera's height is in view from this far
                 zc = c.band_centres[k]
                 edge = zc + c.band_half if zc < eye else zc - c.band_half
-                backs.append(abs(eye - edge) / tan_half + c.map_resolution - near)
-        return out, max(0.0, min(backs, default=0.0))
+                backs[k] = abs(eye - edge) / tan_half + c.map_resolution - near
+        return out, backs
 
     @staticmethod
     def _known_window(omap: ObstacleMap, lo: np.ndarray, size: int, frame: _FrameCache) -> np.ndarray:
@@ -1054,11 +1109,11 @@ class FalterExpert:
         if previous is not None and len(previous) >= 2:
             rest = [tuple(int(v) for v in omap.to_cell(q) - lo) for q in previous[1:-1]]
             rest = [r for r in rest if 0 <= r[0] < grid.shape[0] and 0 <= r[1] < grid.shape[1]]
+            while rest and np.hypot(*np.subtract(rest[0], start)) <= 2:  # vertices reached
+                rest.pop(0)
             if rest:
                 chain = [start, *rest, goal_cell]
-                if all(gridsearch.line_of_sight(grid, a, b) for a, b in zip(chain[:-1], chain[1:])) and (
-                    np.hypot(*np.subtract(rest[0], start)) > 2
-                ):
+                if all(gridsearch.line_of_sight(grid, a, b) for a, b in zip(chain[:-1], chain[1:])):
                     return omap.to_xy(np.asarray(chain) + lo)
         if gridsearch.line_of_sight(grid, start, goal_cell):
             cells = [start, goal_cell]
@@ -1200,6 +1255,16 @@ class FalterExpert:
         target = min(max(memory.brake_height, c.min_height), c.max_height)
         action[2] = np.clip(c.vertical_gain * (target - height) / self.camera.max_speed, -1.0, 1.0)
         return action
+
+    def _look(self, wp: np.ndarray, height: float, memory: ExpertMemory) -> np.ndarray:
+        """Change height in place to ``memory.look_height`` [m], the camera turned toward the waypoint ``wp``
+        (yaw frame [m]): the set-points of one frame of a look."""
+        c, cam = self.cfg, self.camera
+        memory.look_frames += 1
+        assert memory.look_height is not None
+        up = c.vertical_gain * (memory.look_height - height) / cam.max_speed
+        yaw = c.yaw_gain * math.atan2(float(wp[1]), float(wp[0])) / cam.max_yaw_rate
+        return np.clip(np.array([0.0, 0.0, up, yaw], dtype=np.float32), -1.0, 1.0)
 
     def _retreat(self, p: np.ndarray, height: float, memory: ExpertMemory) -> np.ndarray | None:
         """Retreat along the own flown trail (known free space: the world is static), eating it up, without
