@@ -350,7 +350,7 @@ def test_observed_height_change_keeps_height_beside_an_unobserved_low_obstacle()
     def fly(observed: bool) -> tuple[dict, int]:
         return _fly_episode(1_000_110, 200, observed_height_change=observed)
 
-    assert load_expert_config("default").observed_height_change is False  # off: see the README (issue 3)
+    assert load_expert_config("default").observed_height_change is True  # on since session 9 (README)
     blind, steps = fly(False)
     assert blind["collision"] and steps == 115 and 1.85 < blind["position"][2] < 1.95  # sat down on its top
     observed, _ = fly(True)

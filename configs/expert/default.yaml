@@ -23,3 +23,8 @@ climb_blind_distance: 1.5
 # Session 5: a pixel at the minimum depth (an obstacle nearer than 0.9 m) whose ray meets a known wall is
 # not mapped: its clamped point lies beyond the wall, in the door beside it (held-out seed 10^6+92).
 map_skip_near: true
+# Session 9: change height in place to look through the unobserved gap under/over the obstacle in the way
+# (at most twice per episode), and change height in place only where the copter's whole disc has been
+# observed in the target band (fewer collisions: validation seeds 1.5*10^6 + 0..399, README).
+look_changes: 2
+observed_height_change: true

@@ -128,7 +128,7 @@ class ExpertConfig:
         "a height change in place needs the copter's whole disc (radius copter_width / 2) observed in the "
         "target band, not only the cell under its centre (an obstacle beside or under it, occluded when it "
         "was seen, stays unobserved); not after squeeze_after frames without a path; fewer collisions, "
-        "more timeouts (session 8, off by default)",
+        "more timeouts (session 8; on in the default preset since session 9)",
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
