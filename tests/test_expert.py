@@ -223,10 +223,13 @@ def test_a_stuck_copter_retreats_along_its_own_trail_not_straight_back():
 
 
 def _memory_map():
-    """A 20 m obstacle memory (0.1 m cells, bands at 1.5, 0.7, 2.3 m); the copter at the origin, heading +x."""
+    """A 20 m obstacle memory (0.1 m cells, the default preset's bands at 1.5, 0.7, 2.3 and 2.55 m); the copter
+    at the origin, heading +x."""
     from falter_gym.planning.obstacle_map import ObstacleMap
 
-    return ObstacleMap.empty(20.0, 0.1, (1.5, 0.7, 2.3), 0.25)
+    bands = load_expert_config("default").band_centres
+    assert bands == (1.5, 0.7, 2.3, 2.55)
+    return ObstacleMap.empty(20.0, 0.1, bands, 0.25)
 
 
 def _block(omap, band, x0, x1, y0, y1, hits=5):
@@ -239,10 +242,11 @@ def _block(omap, band, x0, x1, y0, y1, hits=5):
 def test_vertical_decision_judges_the_obstacle_not_the_walls_and_asks_to_back_off_when_too_close():
     """A hanging obstacle across the straight corridor 2 m ahead, mapped at cruise height only. Seen free
     beneath (band 1): passing under is clear, even with a known wall cell inside the corridor before it
-    (walls are full height and must not count as the obstacle). Never seen above (band 2): not clear.
-    The same obstacle 0.6 m ahead with nothing seen beneath or above: not clear, both gaps unobserved, and
+    (walls are full height and must not count as the obstacle). Never seen above (bands 2, 3): not clear.
+    The same obstacle 0.6 m ahead with nothing seen beneath or above: not clear, all gaps unobserved, and
     the copter must back off until a band's edge is inside the camera's view from 1.42 m: band 1's top at
-    0.95 m from (1.42 - 0.95) / tan(21.5 deg) + 0.1 - 0.6 = 0.70 m; band 2's bottom at 2.05 m from further."""
+    0.95 m from (1.42 - 0.95) / tan(21.5 deg) + 0.1 - 0.6 = 0.70 m; band 2's bottom at 2.05 m from further,
+    band 3's at 2.3 m from further still."""
     from falter_gym.baselines.expert import _FrameCache
 
     env = gym.make("falter_gym/Rooms-v0")
@@ -253,15 +257,15 @@ def test_vertical_decision_judges_the_obstacle_not_the_walls_and_asks_to_back_of
     omap.add_known(np.array([[1.0, 0.0]]))
     p, target = np.zeros(2), np.array([3.0, 0.0])
     clears, back = expert._other_bands_clear(omap, p, target, 35, 1.5, _FrameCache())
-    assert clears == {1: True, 2: False}
+    assert clears == {1: True, 2: False, 3: False}
     omap2 = _memory_map()
     _block(omap2, 0, 0.6, 0.9, -1.2, 1.2)
     clears2, back2 = expert._other_bands_clear(omap2, p, target, 35, 1.5, _FrameCache())
-    assert clears2 == {1: False, 2: False}
+    assert clears2 == {1: False, 2: False, 3: False}
     eye = 1.5 + expert.camera.camera_offset[2]
-    assert set(back) == {2} and set(back2) == {1, 2}  # the unobserved gaps: band 1 was seen in the first
+    assert set(back) == {2, 3} and set(back2) == {1, 2, 3}  # the unobserved gaps (band 1 seen in the first)
     assert back2[1] == pytest.approx((eye - 0.95) / np.tan(np.radians(21.5)) + 0.1 - 0.6, abs=0.11)
-    assert back2[2] > back2[1]
+    assert back2[3] > back2[2] > back2[1]
     env.close()
 
 

@@ -28,3 +28,7 @@ map_skip_near: true
 # observed in the target band (fewer collisions: validation seeds 1.5*10^6 + 0..399, README).
 look_changes: 2
 observed_height_change: true
+# Session 9: a fourth band at 2.55 m flies over boxes up to 2.3 m tall, which the 2.3 m band's
+# 2.05 m floor closes; the world generator counts any box leaving a 0.8 m gap under the ceiling as one
+# to fly over (tops up to 2.2 m). Nominal first; the rest in the order height changes are tried.
+band_centres: [1.5, 0.7, 2.3, 2.55]
