@@ -169,8 +169,13 @@ class ExpertConfig:
         50.0, "waypoint bearing beyond which the expert turns before flying [deg]", low=5.0, high=180.0
     )
     vertical_gain: float = param(1.0, "climb rate per metre of height error toward the path [1/s]", low=0.0)
-    min_height: float = param(0.5, "never command below this height [m]", low=0.2)
-    max_height: float = param(2.5, "never command above this height [m]", low=0.5)
+    min_height: float = param(0.5, "the per-frame pipeline and the brakes hold at least this height [m]", low=0.2)
+    max_height: float = param(
+        2.5,
+        "the per-frame pipeline and the brakes hold at most this height [m] (the mapping planner flies its "
+        "band_centres wherever they lie)",
+        low=0.5,
+    )
     goal_approach: float = param(1.5, "inside this goal distance fly straight at a visible goal [m]", low=0.0)
     stop_clearance: float = param(1.0, "brake and turn when the swept volume is this near [m]", low=0.9)
     slow_clearance: float = param(2.2, "full speed only when the swept volume is this clear [m]", low=0.95)
@@ -237,12 +242,13 @@ class ExpertMemory:
     probes: int = 0
     """Retreats made to observe a gap under/over an obstacle (``probe_retreats``)."""
     frozen: int = 0
+    """Map-planner frames without a path since it last flew with a normal margin (``squeeze_after``)."""
     looks: int = 0
     """Height changes made to look through an unobserved gap (``look_changes``)."""
     look_height: float | None = None
     """Height [m] of the look under way (None: none)."""
     look_frames: int = 0
-    """Map-planner frames without a path since it last flew with a normal margin (``squeeze_after``)."""
+    """Frames the look under way has lasted (``look_frames``)."""
 
 
 @dataclass(frozen=True)
