@@ -379,3 +379,47 @@ def test_a_look_over_a_low_box_before_a_door_finds_the_way():
     assert first.mode == "look" and first.extra["band"] == 2 and first.action[2] > 0.5
     assert first.action[0] == 0.0 and first.action[1] == 0.0 and memory.looks == 1
     env.close()
+
+
+def test_a_kept_detour_survives_reaching_its_first_vertex():
+    """A bar across the straight way to the goal, detours above and below equally long. The previous
+    frame's detour (on the side A* does not pick by itself) is kept while it stays free, also when its
+    first vertex lies within two cells of the copter (reached): only that vertex is dropped. Before, a
+    reached first vertex dropped the whole kept path, and two detours could flip with 0.1 m of drift."""
+    from falter_gym.baselines.expert import _FrameCache
+
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    omap = _memory_map()
+    p, goal = np.array([0.05, 0.05]), np.array([3.05, 0.05])
+    lo = omap.to_cell(p) - 35
+    grid = np.zeros((71, 71), bool)
+    grid[20:51, 48:53] = True  # y in [-1.45, 1.65] m, x in [1.35, 1.85] m
+    start = tuple(int(v) for v in omap.to_cell(p) - lo)
+
+    def path(previous):
+        return expert._band_path_from(omap, grid, start, goal, lo, previous, 0, False, _FrameCache())
+
+    free = path(None)
+    side = np.sign(free[np.argmax(np.abs(free[:, 1])), 1])
+    assert side != 0 and np.allclose(free[-1], goal)
+    previous = np.array([p, [0.15, 0.05], [1.55, -side * 1.95], goal])
+    kept = path(previous)
+    assert len(kept) == 3 and np.allclose(kept[1], [1.55, -side * 1.95]) and np.allclose(kept[-1], goal)
+    env.close()
+
+
+def test_the_plan_ahead_point_gives_way_to_the_waypoint_only_when_reached_the_long_way():
+    """The route turns at a waypoint 1 m ahead; the point 3 m along the waypoint's direction lies behind a
+    wall: reached by a 9 m detour, not by the 1 m to the waypoint plus the 2 m beyond it. A detour of 0.5 m
+    around clutter on the way (3.5 m against 3 m) keeps the plan-ahead point (slack 1 m)."""
+    from falter_gym.baselines.expert import _takes_long_way
+
+    p = np.zeros(2)
+    wp_path = np.array([[1.0, 0.0]])
+    behind_wall = np.array([[0.0, 3.0], [3.0, 3.0], [3.0, 0.0]])  # 3 + 3 + 3 = 9 m
+    beyond = 2.0  # [m] from the waypoint to the plan-ahead point
+    assert _takes_long_way(p, behind_wall, wp_path, beyond + 1.0)
+    around_clutter = np.array([[1.5, 0.87], [3.0, 0.0]])  # ~1.73 + ~1.73 = 3.46 m
+    assert not _takes_long_way(p, around_clutter, wp_path, beyond + 1.0)
+    assert _takes_long_way(p, around_clutter, wp_path, beyond + 0.4)

@@ -351,6 +351,13 @@ def _path_length(p: np.ndarray, path_xy: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(np.vstack([p, path_xy]), axis=0), axis=1).sum())
 
 
+def _takes_long_way(p: np.ndarray, ahead_path: np.ndarray, wp_path: np.ndarray, slack: float) -> bool:
+    """True if the path from ``p`` toward the plan-ahead point (``ahead_path``) is longer than the path
+    toward the waypoint (``wp_path``) plus ``slack`` [m] (the distance between the two points plus
+    ``ahead_detour``): it does not pass by the waypoint but goes another, longer way. Points [m], ``(K, 2)``."""
+    return _path_length(p, ahead_path) > _path_length(p, wp_path) + slack
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -807,8 +814,8 @@ class FalterExpert:
                         # The plan-ahead point extrapolates the waypoint's direction: where the route turns
                         # at the waypoint it may lie behind a wall, reached only the long way round.
                         alt = search(targets[-1], memory.margin)
-                        slack = float(np.linalg.norm(target - targets[-1])) + c.ahead_detour
-                        if alt is not None and _path_length(p, path_xy) > _path_length(p, alt) + slack:
+                        beyond = float(np.linalg.norm(target - targets[-1]))
+                        if alt is not None and _takes_long_way(p, path_xy, alt, beyond + c.ahead_detour):
                             path_xy = alt
                     if path_xy is not None:
                         break
