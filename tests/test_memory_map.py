@@ -62,7 +62,9 @@ def test_egocentric_image_golden_pixels_heading_up_left_is_left() -> None:
 
 def test_mapper_memory_equals_the_experts_own_and_walls_show_as_occupied() -> None:
     """Flown by the expert, the mapper's memory (observe only) holds exactly the expert's obstacle counts
-    while the expert plans with its mapping planner; the known floor map's walls are occupied pixels."""
+    in the bands they share (the image keeps three bands, configs/expert/memory_map.yaml; the expert plans
+    with a fourth at 2.55 m) while the expert plans with its mapping planner; the known floor map's walls
+    are occupied pixels."""
     env = evaluation.make_env(EnvSpec(id="falter_gym/Rooms-v0"))
     expert = FalterExpert.from_env(env)
     mapper = MemoryMapper.from_env(env, SIZE)
@@ -75,7 +77,8 @@ def test_mapper_memory_equals_the_experts_own_and_walls_show_as_occupied() -> No
         obs, *_ = env.step(action)
     env.close()
     mine, theirs = maps[0].obstacles, state[0].obstacles
-    assert mine.counts.sum() > 0 and np.array_equal(mine.counts, theirs.counts)
+    assert mine.band_centres == (1.5, 0.7, 2.3) and theirs.band_centres == (1.5, 0.7, 2.3, 2.55)
+    assert mine.counts.sum() > 0 and np.array_equal(mine.counts, theirs.counts[:3])
     assert np.array_equal(mine.known, theirs.known) and mine.known.any()
     assert image.shape == (1, 3, SIZE, SIZE) and (image == OCCUPIED).any() and (image == FREE).any()
     with pytest.raises(ValueError, match="allowed values: >= 36"):

@@ -8,7 +8,7 @@ reckoning (eq. 8.1) and the known floor map. :class:`MemoryMapper` runs only tha
 as a ``uint8`` image the policy's CNN reads beside the depth frame, under the observation key ``map``:
 
 - shape ``(bands, size, size)``: one channel per height band of the expert's memory, lowest first
-  (default bands 0.7, 1.5, 2.3 m, each ±0.25 m); ``map_resolution`` (0.1 m) per pixel;
+  (bands 0.7, 1.5, 2.3 m, each ±0.25 m: :data:`MAP_PRESET`); ``map_resolution`` (0.1 m) per pixel;
 - heading up: row 0 is ``size - behind`` cells ahead of the copter, the copter sits ``behind`` cells above
   the bottom edge, in the middle column; left of the copter is left in the image;
 - values: :data:`OCCUPIED` (obstacle points mapped there, a wall of the floor map, or off the map),
@@ -40,8 +40,9 @@ from falter_gym.planning.obstacle_map import ObstacleMap
 OCCUPIED, UNSEEN, FREE = 255, 96, 0
 #: The observation key of the memory image.
 MAP_KEY = "map"
-#: The expert preset (configs/expert) whose memory (resolution, bands, hit threshold) the image shows.
-MAP_PRESET = "default"
+#: The expert preset (configs/expert) whose memory (resolution, bands, hit threshold) the image shows: its
+#: band count is the image's channel count, fixed for saved models (configs/expert/memory_map.yaml).
+MAP_PRESET = "memory_map"
 
 
 def behind_cells(size: int) -> int:
