@@ -423,3 +423,35 @@ def test_the_plan_ahead_point_gives_way_to_the_waypoint_only_when_reached_the_lo
     around_clutter = np.array([[1.5, 0.87], [3.0, 0.0]])  # ~1.73 + ~1.73 = 3.46 m
     assert not _takes_long_way(p, around_clutter, wp_path, beyond + 1.0)
     assert _takes_long_way(p, around_clutter, wp_path, beyond + 0.4)
+
+
+def test_near_fill_maps_min_depth_pixels_nearer_but_not_through_known_walls():
+    """Every pixel at the 0.9 m minimum: an obstacle nearer than that, somewhere on the first 0.9 m. The
+    clamped points alone land at x = 0.25 + 0.9 m (camera 0.25 m ahead of the centre) and map the face
+    too far away; with ``near_fill: 0.75`` the same rays also map a row at x = 0.25 + 0.75 m. Not where
+    the ray meets a known wall first (0.65 m ahead): that point would lie in front of the wall, in free
+    space."""
+    from falter_gym.baselines.expert import KnownMap
+
+    env = gym.make("falter_gym/Rooms-v0")
+    cam_depth = np.zeros((1, 48, 64), np.uint8)  # all at the minimum depth
+    state = np.zeros(15, np.float32)
+    state[3], state[10], state[12] = 5.0, 1.5, 1.0  # goal 5 m ahead, 1.5 m high, heading +x
+    wall = np.column_stack([np.full(61, 0.65), np.linspace(-3.0, 3.0, 61)])
+
+    def mapped_x(fill: float | None, walls: np.ndarray) -> np.ndarray:
+        expert = FalterExpert.from_env(env, load_expert_config(near_fill=fill))
+        memory = ExpertMemory(known_map=KnownMap(walls, np.array([5.0, 0.0])))
+        expert.observe(cam_depth, state, memory)
+        omap = memory.obstacles
+        hits = np.argwhere(omap.counts.sum(axis=0) >= 2)
+        return omap.to_xy(hits)[:, 0] if len(hits) else np.zeros(0)
+
+    assert load_expert_config("default").near_fill == 0.75
+    far_wall = wall + [20.0, 0.0]
+    clamped = mapped_x(None, far_wall)
+    assert len(clamped) >= 8 and clamped.min() > 1.05  # the row at 1.15 m only
+    filled = mapped_x(0.75, far_wall)
+    assert ((filled > 0.9) & (filled < 1.1)).sum() >= 8 and filled.min() > 0.9  # plus the row at 1.0 m
+    assert len(mapped_x(0.75, wall)) == 0  # a known wall before the minimum depth: nothing either way
+    env.close()

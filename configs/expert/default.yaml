@@ -32,3 +32,6 @@ observed_height_change: true
 # 2.05 m floor closes; the world generator counts any box leaving a 0.8 m gap under the ceiling as one
 # to fly over (tops up to 2.2 m). Nominal first; the rest in the order height changes are tried.
 band_centres: [1.5, 0.7, 2.3, 2.55]
+# Session 9: a pixel at the minimum depth also maps a point at 0.75 m along its ray (the obstacle is nearer
+# than 0.9 m; its clamped point alone maps the face too far away: validation collisions 0.060 -> 0.043).
+near_fill: 0.75

@@ -19,7 +19,12 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import map_frame_points, mark_band_rays
+from falter_gym.baselines.kernels import (
+    count_body_points_reference,
+    map_frame_points,
+    mark_band_rays,
+    rays_meet_known_reference,
+)
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -61,6 +66,12 @@ class ExpertConfig:
     map_min_hits: int = param(2, "points per cell before it counts as occupied", low=1)
     map_skip_near: bool = param(
         True, "leave pixels at the minimum depth whose ray meets a known wall before it out of the memory"
+    )
+    near_fill: float | None = param(
+        None,
+        "a pixel at the minimum depth (an obstacle nearer than that) also maps a point at this z-depth [m] "
+        "along its ray, unless the ray meets a known wall first (None: only the clamped point)",
+        low=0.1,
     )
     map_window: float = param(3.5, "half side of the local planning window [m]", low=1.0)
     map_margin: float = param(0.15, "clearance beyond the guard radius in the map planner [m]", low=0.0)
@@ -687,10 +698,24 @@ class FalterExpert:
         assert omap is not None
         skip_near = cam.min_depth + 1e-6 if self.cfg.map_skip_near else None
         z_lo, z_hi = 0.15, cam.ceiling - 0.15
-        return map_frame_points(
+        pts = map_frame_points(
             omap, self.map_rays, depth, binary > 0, self._camera_offset, tilt, p, memory.yaw, height, z_lo, z_hi,
             skip_near, self._near_samples,
         )  # fmt: skip
+        fill = self.cfg.near_fill
+        if fill is not None:
+            near = (binary > 0) & (depth <= cam.min_depth + 1e-6)
+            if near.any():
+                rays = self.map_rays[near]
+                if omap.known is not None:
+                    walls = rays_meet_known_reference(
+                        rays * cam.min_depth, self._camera_offset, tilt, p, memory.yaw, omap.known,
+                        omap.resolution, self._near_samples,
+                    )  # fmt: skip
+                    rays = rays[~walls]
+                body = (rays * fill + self._camera_offset) @ tilt.T
+                count_body_points_reference(omap, body, p, memory.yaw, height, z_lo, z_hi)
+        return pts
 
     def _mark_seen(
         self,
