@@ -79,3 +79,18 @@ def test_compiled_frame_mapping_equals_the_reference(skip_near: float | None) ->
 def _tilt_matrix(roll: float, pitch: float) -> np.ndarray:
     cr, sr, cp, sp = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch)
     return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
+
+
+def test_compiled_wall_test_equals_the_reference() -> None:
+    """Which rays meet a known cell before their point (``near_fill``'s test): the compiled loop and the
+    numpy reference agree ray by ray, and a wall 0.5-0.7 m ahead on one side stops some rays but not all."""
+    from falter_gym.baselines.kernels import rays_meet_known, rays_meet_known_reference
+
+    rng = np.random.default_rng(5)
+    points = np.column_stack([rng.uniform(0.9, 1.2, 400), rng.uniform(-0.6, 0.6, 400), rng.uniform(-0.4, 0.4, 400)])
+    known = np.zeros((80, 80), bool)
+    known[43:, 45:47] = True  # a wall 0.5-0.7 m ahead, left of y = 0.3 m only
+    args = (np.array([0.1, 0.0, 0.05]), _tilt_matrix(0.05, -0.1), np.array([0.02, 0.3]), 0.2, known, 0.1, 10)
+    fast, slow = rays_meet_known(points, *args), rays_meet_known_reference(points, *args)
+    np.testing.assert_array_equal(fast, slow)
+    assert 0 < fast.sum() < len(fast)

@@ -19,12 +19,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import (
-    count_body_points_reference,
-    map_frame_points,
-    mark_band_rays,
-    rays_meet_known_reference,
-)
+from falter_gym.baselines.kernels import map_frame_points, mark_band_rays, rays_meet_known
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.sensor import depth_to_metres
@@ -706,15 +701,15 @@ class FalterExpert:
         if fill is not None:
             near = (binary > 0) & (depth <= cam.min_depth + 1e-6)
             if near.any():
-                rays = self.map_rays[near]
-                if omap.known is not None:
-                    walls = rays_meet_known_reference(
-                        rays * cam.min_depth, self._camera_offset, tilt, p, memory.yaw, omap.known,
+                if omap.known is not None:  # (the rays' clamped points tested, as map_skip_near does)
+                    near[near] = ~rays_meet_known(
+                        self.map_rays[near] * cam.min_depth, self._camera_offset, tilt, p, memory.yaw, omap.known,
                         omap.resolution, self._near_samples,
                     )  # fmt: skip
-                    rays = rays[~walls]
-                body = (rays * fill + self._camera_offset) @ tilt.T
-                count_body_points_reference(omap, body, p, memory.yaw, height, z_lo, z_hi)
+                map_frame_points(
+                    omap, self.map_rays, np.full(depth.shape, fill), near, self._camera_offset, tilt, p, memory.yaw,
+                    height, z_lo, z_hi, None, self._near_samples,
+                )  # fmt: skip
         return pts
 
     def _mark_seen(

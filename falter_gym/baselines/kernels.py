@@ -127,6 +127,42 @@ def _nb_ray_meets(p0, p1, p2, offset, tilt, ox, oy, c, s, known, resolution, n_s
     return False
 
 
+@_jit
+def _nb_rays_meet(points, offset, tilt, ox, oy, c, s, known, resolution, n_samples):  # type: ignore[no-untyped-def]
+    out = np.zeros(points.shape[0], np.bool_)
+    for i in range(points.shape[0]):
+        p0, p1, p2 = points[i, 0], points[i, 1], points[i, 2]
+        out[i] = _nb_ray_meets(p0, p1, p2, offset, tilt, ox, oy, c, s, known, resolution, n_samples)
+    return out
+
+
+def rays_meet_known(
+    points: np.ndarray,
+    offset: np.ndarray,
+    tilt: np.ndarray,
+    origin: np.ndarray,
+    yaw: float,
+    known: np.ndarray,
+    resolution: float,
+    n_samples: int,
+) -> np.ndarray:
+    """:func:`rays_meet_known_reference` compiled, one ray at a time (tested equal to the reference)."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        return rays_meet_known_reference(points, offset, tilt, origin, yaw, known, resolution, n_samples)
+    return _nb_rays_meet(
+        np.ascontiguousarray(points, dtype=float).reshape(-1, 3),
+        np.asarray(offset, float),
+        np.ascontiguousarray(tilt, dtype=float),
+        float(origin[0]),
+        float(origin[1]),
+        math.cos(yaw),
+        math.sin(yaw),
+        np.ascontiguousarray(known, dtype=np.bool_),
+        float(resolution),
+        int(n_samples),
+    )
+
+
 def band_stretches(
     rays_z: np.ndarray, reach: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float
 ) -> tuple[np.ndarray, np.ndarray]:
