@@ -691,15 +691,16 @@ class FalterExpert:
         cam = self.camera
         omap = memory.obstacles
         assert omap is not None
-        skip_near = cam.min_depth + 1e-6 if self.cfg.map_skip_near else None
+        at_min = cam.min_depth + 1e-6  # [m] readings at most this are clamped: an obstacle nearer
+        obstacle = binary > 0
         z_lo, z_hi = 0.15, cam.ceiling - 0.15
         pts = map_frame_points(
-            omap, self.map_rays, depth, binary > 0, self._camera_offset, tilt, p, memory.yaw, height, z_lo, z_hi,
-            skip_near, self._near_samples,
+            omap, self.map_rays, depth, obstacle, self._camera_offset, tilt, p, memory.yaw, height, z_lo, z_hi,
+            at_min if self.cfg.map_skip_near else None, self._near_samples,
         )  # fmt: skip
         fill = self.cfg.near_fill
         if fill is not None:
-            near = (binary > 0) & (depth <= cam.min_depth + 1e-6)
+            near = obstacle & (depth <= at_min)
             if near.any():
                 if omap.known is not None:  # (the rays' clamped points tested, as map_skip_near does)
                     near[near] = ~rays_meet_known(
