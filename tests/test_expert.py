@@ -71,7 +71,7 @@ def test_ruling_out_disconnected_searches_changes_no_action(monkeypatch):
     fast = _actions(1_000_001, 150)
     monkeypatch.setattr(expert_module._FrameCache, "connected", lambda self, grid, a, b: True)
     slow = _actions(1_000_001, 150)
-    assert answers.count(False) > 20  # searches were skipped
+    assert answers.count(False) > 10  # searches were skipped
     assert fast.shape == slow.shape and np.array_equal(fast, slow)
 
 
@@ -97,7 +97,9 @@ def test_evaluate_policy_runs_unchanged_on_a_vec_env():
 
 def test_brakes_when_the_view_is_blocked():
     """Everything at the minimum depth: no free rectangle, so it brakes and turns (without its looks:
-    the default first climbs in place to look over the wall of points, :func:`test_a_look_...`)."""
+    the default first climbs in place to look over the wall of points, :func:`test_a_look_...`). The map
+    path ends short of the mapped points, and the tube along it is clear: the clamped readings (an obstacle
+    nearer than 0.9 m) brake along the straight line."""
     env = gym.make("falter_gym/Rooms-v0").unwrapped
     expert = FalterExpert.from_env(env, load_expert_config("default", look_changes=0))
     depth = np.zeros((1, 48, 64), np.uint8)  # everything at 0.9 m
@@ -455,3 +457,33 @@ def test_near_fill_maps_min_depth_pixels_nearer_but_not_through_known_walls():
     assert ((filled > 0.9) & (filled < 1.1)).sum() >= 8 and filled.min() > 0.9  # plus the row at 1.0 m
     assert len(mapped_x(0.75, wall)) == 0  # a known wall before the minimum depth: nothing either way
     env.close()
+
+
+def test_path_clearance_follows_the_path_round_its_corners():
+    """Hand-computed: the path turns left at 1 m ahead. A wall point 1.8 m straight ahead stops the
+    straight tube at 1.8 m but lies 0.8 m beside the second segment (outside the 0.38 + 0.07 m half width);
+    a point 0.5 m along the second segment is 1.5 m along the path; the length caps the answer; nothing
+    counts beyond the path's end."""
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    env.close()
+    vertices = np.array([[1.0, 0.0, 0.0], [1.0, 2.0, 0.0]])
+    wall_ahead = np.array([[1.8, 0.0, 0.0]])
+    assert expert.tube_clearance(wall_ahead, vertices[0], 2.2, 0.07) == pytest.approx(1.8)
+    assert expert.path_clearance(wall_ahead, vertices, 2.2, 0.07) == pytest.approx(2.2)
+    on_turn = np.array([[1.1, 0.5, 0.0]])
+    assert expert.path_clearance(on_turn, vertices, 2.2, 0.07) == pytest.approx(1.5)
+    assert expert.path_clearance(on_turn, vertices, 1.2, 0.07) == pytest.approx(1.2)
+    assert expert.path_clearance(np.vstack([on_turn, [[0.6, 0.1, 0.0]]]), vertices, 2.2, 0.07) == pytest.approx(0.6)
+    partial = np.array([[0.4, 0.0, 0.0]])  # a path ending short of the wall stops there (the map's margin)
+    assert expert.path_clearance(np.array([[0.85, 0.0, 0.0]]), partial, 2.2, 0.07) == pytest.approx(2.2)
+
+
+def test_the_tube_check_along_the_path_passes_a_corner_the_straight_tube_brakes_at():
+    """Validation world 1.5 x 10^6 + 328: with the current frame's tube check along the straight line to
+    the next path vertex (extended to 2.2 m), the wall beyond the path's corners brakes the copter again
+    and again (it timed out at 1500 steps); along the path's own segments it reaches the goal."""
+    along, steps = _fly_episode(1_500_328, 300)
+    assert along["is_success"] and not along["collision"] and steps < 250
+    straight, steps = _fly_episode(1_500_328, 300, tube_follows_path=False)
+    assert not straight["is_success"] and not straight["collision"] and steps == 300

@@ -35,3 +35,7 @@ band_centres: [1.5, 0.7, 2.3, 2.55]
 # Session 9: a pixel at the minimum depth also maps a point at 0.75 m along its ray (the obstacle is nearer
 # than 0.9 m; its clamped point alone maps the face too far away: validation collisions 0.060 -> 0.043).
 near_fill: 0.75
+# Session 10: the current frame's tube check follows the map path's segments; the straight line to the
+# next vertex, extended to 2.2 m, braked at walls beyond the path's corners again and again (validation
+# timeouts 0.105 -> 0.085, success 0.853 -> 0.863; test success 0.785 -> 0.830, README).
+tube_follows_path: true

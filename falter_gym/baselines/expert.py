@@ -183,6 +183,12 @@ class ExpertConfig:
         low=0.5,
     )
     goal_approach: float = param(1.5, "inside this goal distance fly straight at a visible goal [m]", low=0.0)
+    tube_follows_path: bool = param(
+        False,
+        "the mapping planner's current-frame tube check follows the map path's segments rather than the "
+        "straight line to its next vertex, extended to slow_clearance (a wall beyond a corner of the path "
+        "does not brake it); pixels at the minimum depth still brake along the straight line",
+    )
     stop_clearance: float = param(1.0, "brake and turn when the swept volume is this near [m]", low=0.9)
     slow_clearance: float = param(2.2, "full speed only when the swept volume is this clear [m]", low=0.95)
     tube_margin: float = param(0.12, "clearance added to the copter's half width/height in tube checks [m]", low=0.0)
@@ -880,9 +886,10 @@ class FalterExpert:
         if memory.margin != c.squeeze_margin:
             memory.frozen = 0
         memory.side = self._detour_side(path_xy, p)
-        steer_odom = path_xy[1] if len(path_xy) > 1 else wp_odom
-        if np.linalg.norm(steer_odom - p) < 0.3 and len(path_xy) > 2:
-            steer_odom = path_xy[2]
+        steer_at = 1 if len(path_xy) > 1 else None  # the path vertex steered at (None: the waypoint)
+        if steer_at is not None and np.linalg.norm(path_xy[1] - p) < 0.3 and len(path_xy) > 2:
+            steer_at = 2
+        steer_odom = wp_odom if steer_at is None else path_xy[steer_at]
         d_xy = rotate_z(steer_odom - p, -memory.yaw)
         dz = target_h - height
         bearing = math.atan2(d_xy[1], d_xy[0])
@@ -896,7 +903,16 @@ class FalterExpert:
         direction = np.array([d_xy[0], d_xy[1], 0.0])
         clear = c.slow_clearance
         if abs(bearing) < math.radians(_TUBE_CHECK_DEG):  # the current frame checks the path at the target height
-            clear = self.tube_clearance(pts - np.array([0.0, 0.0, dz]), direction, c.slow_clearance, memory.margin)
+            pts_h = pts - np.array([0.0, 0.0, dz])
+            if c.tube_follows_path:  # along the path's segments from the steered vertex on
+                ahead_xy = d_xy[None] if steer_at is None else rotate_z(path_xy[steer_at:] - p, -memory.yaw)
+                vertices = np.column_stack([ahead_xy, np.zeros(len(ahead_xy))])
+                clear = self.path_clearance(pts_h, vertices, c.slow_clearance, memory.margin)
+                near = depth[binary > 0] <= cam.min_depth + 1e-6  # (an obstacle nearer than 0.9 m, how near unknown)
+                if near.any():  # the straight line toward the next vertex, as without tube_follows_path
+                    clear = min(clear, self.tube_clearance(pts_h[near], direction, c.slow_clearance, memory.margin))
+            else:
+                clear = self.tube_clearance(pts_h, direction, c.slow_clearance, memory.margin)
         if clear < c.stop_clearance:  # (keeps the side of a turn already under way: no dithering)
             return PlanResult(
                 self._map_brake(depth, bearing, height, memory),
@@ -1220,6 +1236,30 @@ class FalterExpert:
         along = points @ (d / n)
         hits = along[self.tube_hits(points, d, length, margin)]
         return float(hits.min()) if len(hits) else length
+
+    def path_clearance(
+        self, points: np.ndarray, vertices: np.ndarray, length: float, margin: float | None = None
+    ) -> float:
+        """Distance [m] along the polyline from the copter (the origin) through ``vertices`` ``(M, 3)``
+        [m] to the first obstacle point inside the copter's swept tube (as :meth:`tube_clearance`, segment
+        by segment), ``length`` if none within ``length`` of the polyline (nor before its last vertex).
+
+        ``points``: ``(N, 3)`` obstacle points in the same frame [m]."""
+        start, travelled = np.zeros(3), 0.0
+        for v in np.asarray(vertices, float):
+            seg = v - start
+            n = float(np.linalg.norm(seg))
+            if n < 1e-9:
+                continue
+            run = min(n, length - travelled)
+            hit = self.tube_clearance(points - start, seg, run, margin)
+            if hit < run:
+                return travelled + hit
+            travelled += run
+            if travelled >= length:
+                break
+            start = v
+        return length
 
     def tube_hits(
         self, points: np.ndarray, direction: np.ndarray, length: float, margin: float | None = None
