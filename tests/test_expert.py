@@ -487,3 +487,37 @@ def test_the_tube_check_along_the_path_passes_a_corner_the_straight_tube_brakes_
     assert along["is_success"] and not along["collision"] and steps < 250
     straight, steps = _fly_episode(1_500_328, 300, tube_follows_path=False)
     assert not straight["is_success"] and not straight["collision"] and steps == 300
+
+
+def test_own_route_goes_through_the_open_door_when_the_route_door_is_blocked():
+    """Hand-made: a known wall at x = 2 m from y = -4 to 4 m with doors at y in [-0.5, 0.5] (the straight
+    way) and [2.5, 3.5]; a box mapped in the straight door. The own route from the origin to the goal at
+    (4, 0) passes the wall through the other door; with that door mapped shut too there is none."""
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+    env.close()
+    omap = _memory_map()
+    ys = np.arange(-4.0, 4.0, 0.05)
+    wall = ys[~(((ys > -0.5) & (ys < 0.5)) | ((ys > 2.5) & (ys < 3.5)))]
+    omap.add_known(np.column_stack([np.full(len(wall), 2.05), wall]))
+    _block(omap, 0, 1.9, 2.2, -0.5, 0.5)
+    memory = ExpertMemory(goal_odom=np.array([4.05, 0.05]))
+    route = expert._own_route(omap, np.array([0.05, 0.05]), memory)
+    assert route is not None
+    crossing = route.points[np.argmin(np.abs(route.points[:, 0] - 2.05))]
+    s_wall = next(s for s in np.arange(0.0, route.length, 0.05) if route.point_at(s)[0] >= 2.05)
+    assert 2.5 < route.point_at(s_wall)[1] < 3.5, crossing
+    assert np.allclose(route.points[0], [0.05, 0.05]) and np.allclose(route.points[-1], [4.05, 0.05])
+    assert route.length > 2 * np.hypot(2.0, 3.0) - 0.1  # up to the door and back down: ~7.2 m
+    _block(omap, 0, 1.9, 2.2, 2.5, 3.5)
+    assert expert._own_route(omap, np.array([0.05, 0.05]), memory) is None
+
+
+def test_a_stalled_copter_routes_round_a_blocked_door():
+    """Validation world 1.5 x 10^6 + 389: a pillar 0.85 m behind the route's door closes it at the
+    planner's clearance. After one stall the expert plans its own route over its memory, through another
+    door, and reaches the goal; following the env's route it brakes and backs off until the limit."""
+    own, steps = _fly_episode(1_500_389, 600)
+    assert own["is_success"] and not own["collision"] and steps < 550
+    env_route, steps = _fly_episode(1_500_389, 600, reroute_stalls=None)
+    assert not env_route["is_success"] and not env_route["collision"] and steps == 600

@@ -39,3 +39,7 @@ near_fill: 0.75
 # next vertex, extended to 2.2 m, braked at walls beyond the path's corners again and again (validation
 # timeouts 0.105 -> 0.085, success 0.853 -> 0.863; test success 0.785 -> 0.830, README).
 tube_follows_path: true
+# Session 10: after one stall (stuck_frames braking in a row) the copter plans its own route to the goal over
+# its memory and follows it instead of the env route (which ignores clutter): a door closed by clutter is
+# passed round through another (validation success 0.863 -> 0.895, timeouts 0.085 -> 0.052; README).
+reroute_stalls: 1

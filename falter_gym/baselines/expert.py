@@ -22,6 +22,7 @@ import numpy as np
 from falter_gym.baselines.kernels import map_frame_points, mark_band_rays, rays_meet_known
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
+from falter_gym.envs.route import Route
 from falter_gym.envs.sensor import depth_to_metres
 from falter_gym.perception import remove_small_blobs
 from falter_gym.planning import (
@@ -84,6 +85,13 @@ class ExpertConfig:
         low=0.0,
     )
     squeeze_after: int = param(90, "frames without a map path before squeeze_margin is tried", low=1)
+    reroute_stalls: int | None = param(
+        None,
+        "stalls (stuck_frames braking in a row) after which the copter plans its own route to the goal over "
+        "its memory (the known walls plus the obstacles mapped at cruise height; unobserved space counts as "
+        "free) and follows it instead of the env's route, re-planned at every later stall (None: never)",
+        low=1,
+    )
     backtrack_distance: float = param(
         1.5, "how far back along its own flown trail (known free space) a stuck copter retreats [m]", low=0.2
     )
@@ -261,6 +269,10 @@ class ExpertMemory:
     """Height [m] of the look under way (None: none)."""
     look_frames: int = 0
     """Frames the look under way has lasted (``look_frames``)."""
+    stalls: int = 0
+    """Stalls since the last own route was planned (``reroute_stalls``)."""
+    route: Route | None = None
+    """The copter's own route to the goal in the odometry frame (None: the env's route)."""
 
 
 @dataclass(frozen=True)
@@ -759,8 +771,16 @@ class FalterExpert:
         p, binary, pts = self._update_memory(depth, state, memory)
         omap = memory.obstacles
         assert omap is not None
-        if memory.stuck >= c.stuck_frames and len(memory.trail) > 1:
-            memory.backtrack_left, memory.stuck = c.backtrack_distance, 0
+        if memory.stuck >= c.stuck_frames:
+            if c.reroute_stalls is not None:
+                memory.stalls += 1
+                if memory.stalls >= c.reroute_stalls:
+                    memory.route, memory.stalls = self._own_route(omap, p, memory), 0
+                    memory.path, memory.side = None, 0
+            if len(memory.trail) > 1:
+                memory.backtrack_left, memory.stuck = c.backtrack_distance, 0
+            elif c.reroute_stalls is not None:
+                memory.stuck = 0
         if memory.backtrack_left > 0.0:
             retreat = self._retreat(p, height, memory)
             if retreat is not None:
@@ -771,6 +791,12 @@ class FalterExpert:
             memory.look_height = None
         if not memory.trail or math.dist(memory.trail[-1][:2], p) >= c.map_resolution:
             memory.trail.append((float(p[0]), float(p[1]), height))
+        ahead_along: np.ndarray | None = None
+        if memory.route is not None:  # the own route's waypoint, as far ahead as the env's
+            s_here, _ = memory.route.project(p)
+            look = max(float(np.hypot(wp[0], wp[1])), 0.5)
+            wp = np.array([*rotate_z(memory.route.point_at(s_here + look) - p, -memory.yaw), wp[2]])
+            ahead_along = memory.route.point_at(s_here + c.plan_ahead)
         wp_odom = p + rotate_z(wp[:2], memory.yaw)
         nominal = height + float(wp[2])
         res = c.map_resolution
@@ -782,7 +808,7 @@ class FalterExpert:
         dist = float(np.linalg.norm(ahead))
         targets = [wp_odom]
         if 1e-6 < dist < c.plan_ahead and goal_dist > c.plan_ahead:
-            targets.insert(0, p + ahead / dist * c.plan_ahead)
+            targets.insert(0, p + ahead / dist * c.plan_ahead if ahead_along is None else ahead_along)
         # Fly at the nominal height whenever a path exists there; change height only when it is blocked.
         # With vertical_first, a band whose gap under/over the obstacle blocking the straight corridor has
         # been observed comes first: committing to it while the obstacle's edge is still in view (and taking
@@ -938,6 +964,32 @@ class FalterExpert:
             path=np.column_stack([path_xy, np.full(len(path_xy), target_h)]),
             extra={"clearance": clear, "band": memory.band},
         )
+
+    def _own_route(self, omap: ObstacleMap, p: np.ndarray, memory: ExpertMemory) -> Route | None:
+        """The copter's own route ``(K, 2)`` [m] from ``p`` to the goal, both in the odometry frame: A* on the
+        memory's cruise band (known walls and mapped obstacles, inflated by the guard radius plus
+        ``min_margin``; unobserved space free) within the known walls' extent. None without known walls
+        or when no route is free."""
+        c, cam = self.cfg, self.camera
+        known = omap.known
+        if known is None or memory.goal_odom is None or not known.any():
+            return None
+        rows, cols = np.nonzero(known)
+        ends = np.array([omap.to_cell(p), omap.to_cell(memory.goal_odom)])
+        lo = np.maximum(np.minimum([rows.min(), cols.min()], ends.min(axis=0)) - 2, 0)
+        hi = np.minimum(np.maximum([rows.max(), cols.max()], ends.max(axis=0)) + 3, omap.size)
+        occ = omap.counts[0, lo[0] : hi[0], lo[1] : hi[1]] >= c.map_min_hits
+        occ |= known[lo[0] : hi[0], lo[1] : hi[1]]
+        grid = inflate(occ, (cam.copter_width / 2.0 + c.min_margin) / c.map_resolution)
+        reach = max(c.escape_radius, cam.copter_width / 2.0 + c.min_margin) / c.map_resolution
+        start = self._nearest_free(grid, tuple(int(v) for v in ends[0] - lo), reach)
+        goal = self._nearest_free(grid, tuple(int(v) for v in ends[1] - lo), reach)
+        if start is None or goal is None:
+            return None
+        cells = gridsearch.astar(grid, start, goal)
+        if cells is None:
+            return None
+        return Route(omap.to_xy(np.asarray(gridsearch.simplify_path(grid, cells)) + lo))
 
     def _other_bands_clear(
         self, omap: ObstacleMap, p: np.ndarray, target: np.ndarray, half: int, height: float, frame: _FrameCache
