@@ -521,3 +521,13 @@ def test_a_stalled_copter_routes_round_a_blocked_door():
     assert own["is_success"] and not own["collision"] and steps < 550
     env_route, steps = _fly_episode(1_500_389, 600, reroute_stalls=None)
     assert not env_route["is_success"] and not env_route["collision"] and steps == 600
+
+
+def test_a_copter_that_brakes_and_flies_in_place_stalls_once_the_count_survives_the_flight():
+    """Validation world 1.5 x 10^6 + 74: the copter alternates map-path frames with tube brakes without
+    getting anywhere. When every frame of flight clears the braking count it never reaches a stall (no
+    back-off, no own route) and times out; with ``stuck_progress`` the count is cleared only 0.6 m away."""
+    kept, steps = _fly_episode(1_500_074, 600)
+    assert kept["is_success"] and not kept["collision"] and steps < 500
+    cleared, steps = _fly_episode(1_500_074, 600, stuck_progress=None)
+    assert not cleared["is_success"] and not cleared["collision"] and steps == 600

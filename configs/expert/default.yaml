@@ -43,3 +43,6 @@ tube_follows_path: true
 # its memory and follows it instead of the env route (which ignores clutter): a door closed by clutter is
 # passed round through another (validation success 0.863 -> 0.895, timeouts 0.085 -> 0.052; README).
 reroute_stalls: 1
+# Session 10: the braking count survives a frame or two of flight in place: it starts afresh once the copter
+# has got 0.6 m away (validation success 0.895 -> 0.905; test 0.850 -> 0.860).
+stuck_progress: 0.6

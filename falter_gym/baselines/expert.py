@@ -85,6 +85,13 @@ class ExpertConfig:
         low=0.0,
     )
     squeeze_after: int = param(90, "frames without a map path before squeeze_margin is tried", low=1)
+    stuck_progress: float | None = param(
+        None,
+        "the count of braking frames (stuck_frames) starts afresh only once the copter has flown this far from "
+        "where it first flew again [m]; a frame or two of flight in between does not clear it (None: the "
+        "first frame it flies clears it)",
+        low=0.0,
+    )
     reroute_stalls: int | None = param(
         None,
         "stalls (stuck_frames braking in a row) after which the copter plans its own route to the goal over "
@@ -256,6 +263,8 @@ class ExpertMemory:
     trail: list[tuple[float, float, float]] = field(default_factory=list)
     """Flown positions ``(x, y, height)`` [m] in the odometry frame, one per ``map_resolution`` moved."""
     stuck: int = 0
+    stuck_at: np.ndarray | None = None
+    """Where the copter first flew again after braking ``stuck`` frames (``stuck_progress``) [m]."""
     brake_height: float | None = None
     backtrack_left: float = 0.0
     """Distance [m] still to retreat along the trail (0: not retreating)."""
@@ -781,6 +790,7 @@ class FalterExpert:
                 memory.backtrack_left, memory.stuck = c.backtrack_distance, 0
             elif c.reroute_stalls is not None:
                 memory.stuck = 0
+            memory.stuck_at = None
         if memory.backtrack_left > 0.0:
             retreat = self._retreat(p, height, memory)
             if retreat is not None:
@@ -946,7 +956,14 @@ class FalterExpert:
                 mode="brake",
                 extra={"why": "tube", "clearance": clear},
             )
-        memory.turn, memory.stuck, memory.brake_height = 0.0, 0, None
+        memory.turn, memory.brake_height = 0.0, None
+        if memory.stuck and c.stuck_progress is not None:  # (stuck is kept until the copter has got away)
+            if memory.stuck_at is None:
+                memory.stuck_at = p.copy()
+            elif math.dist(memory.stuck_at, p) >= c.stuck_progress:
+                memory.stuck, memory.stuck_at = 0, None
+        else:
+            memory.stuck = 0
         # Known-free space around the path: fly the path direction itself (sideways too), slower while the
         # camera does not yet look along it, and turn the camera toward it.
         speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
