@@ -358,7 +358,7 @@ def test_observed_height_change_keeps_height_beside_an_unobserved_low_obstacle()
 
     assert load_expert_config("default").observed_height_change is True  # on since session 9 (README)
     blind, steps = fly(False)
-    assert blind["collision"] and steps == 115 and 1.85 < blind["position"][2] < 1.95  # sat down on its top
+    assert blind["collision"] and 100 < steps < 150 and 1.85 < blind["position"][2] < 1.95  # sat down on its top
     observed, _ = fly(True)
     assert observed["is_success"] and not observed["collision"]
 

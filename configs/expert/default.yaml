@@ -46,3 +46,7 @@ reroute_stalls: 1
 # Session 10: the braking count survives a frame or two of flight in place: it starts afresh once the copter
 # has got 0.6 m away (validation success 0.895 -> 0.905; test 0.850 -> 0.860).
 stuck_progress: 0.6
+# Session 10: horizontal motion waits until the height is within 0.08 m of the band: 0.15 m let the copter fly
+# over boxes with its body (0.25 m tall, tilted in flight) below the band it had checked (2.05 m up) and clip
+# them (validation collisions 0.048 -> 0.022; test 0.060 both).
+height_tolerance: 0.08
