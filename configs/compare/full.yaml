@@ -3,7 +3,8 @@
 # second image, DAgger with 5x the episodes (configs/agents/dagger_long.yaml, 30 min; three training seeds)
 # and the ensemble of two of its seeds (their mean action: 53 min of training in all), DAgger with
 # twice dagger_long's learner episodes (configs/agents/dagger_xl.yaml, 46 min), dagger_long taught by
-# session 9's expert (looks, observed_height_change; the other imitation rows by session 5-8's), on the same
+# session 9's expert (looks, observed_height_change; the other imitation rows by session 5-8's) and by session
+# 10's (tube along the path, own route after a stall, height_tolerance 0.08), on the same
 # 100 held-out Rooms-v0 episodes. Trains first (README, "Agents").
 # dagger+ppo is the fine-tuning run's 150k-step checkpoint: on 30 validation worlds (test-split seeds
 # 1.5e6 + k, `falter evaluate --offset 500000 --episodes 30`) it scored 0.20 success, against 0.10 at
@@ -27,7 +28,8 @@ policies:
   - {name: dagger long x2, policy: 'ensemble:runs/dagger_long/model.zip,runs/dagger_long_s1/model.zip'}   # the mean action of seeds 0 and 1
   - {name: dagger xl, policy: runs/dagger_xl/model.zip}   # 200 expert + 12 x 200 learner episodes
   - {name: dagger long (expert s9), policy: runs/dagger_long_e9/model.zip}   # dagger_long taught by session 9's expert
-training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger_map, runs/dagger_long, runs/dagger_xl, runs/dagger_long_e9]
+  - {name: dagger long (expert s10), policy: runs/dagger_long_e10/model.zip}   # dagger_long taught by session 10's expert
+training_runs: [runs/bc, runs/dagger, runs/ppo, runs/ppo_finetune, runs/dagger_map, runs/dagger_long, runs/dagger_xl, runs/dagger_long_e9, runs/dagger_long_e10]
 workers: 2
 videos: false
 trajectory_episodes: 4

@@ -983,7 +983,7 @@ class FalterExpert:
         )
 
     def _own_route(self, omap: ObstacleMap, p: np.ndarray, memory: ExpertMemory) -> Route | None:
-        """The copter's own route ``(K, 2)`` [m] from ``p`` to the goal, both in the odometry frame: A* on the
+        """The copter's own route (vertices [m]) from ``p`` to the goal, both in the odometry frame: A* on the
         memory's cruise band (known walls and mapped obstacles, inflated by the guard radius plus
         ``min_margin``; unobserved space free) within the known walls' extent. None without known walls
         or when no route is free."""
