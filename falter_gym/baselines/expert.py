@@ -424,6 +424,7 @@ class FalterExpert:
         self._camera_offset = np.asarray(camera.camera_offset, float)
         # Samples along a min-depth pixel's ray up to its clamped point, closer than a map cell apart.
         self._near_samples = int(math.ceil(camera.min_depth / (0.9 * self.cfg.map_resolution)))
+        self._at_min = camera.min_depth + 1e-6  # [m] readings at most this are clamped: an obstacle nearer
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, ...]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -718,7 +719,7 @@ class FalterExpert:
         cam = self.camera
         omap = memory.obstacles
         assert omap is not None
-        at_min = cam.min_depth + 1e-6  # [m] readings at most this are clamped: an obstacle nearer
+        at_min = self._at_min
         obstacle = binary > 0
         z_lo, z_hi = 0.15, cam.ceiling - 0.15
         pts = map_frame_points(
@@ -944,7 +945,7 @@ class FalterExpert:
                 ahead_xy = d_xy[None] if steer_at is None else rotate_z(path_xy[steer_at:] - p, -memory.yaw)
                 vertices = np.column_stack([ahead_xy, np.zeros(len(ahead_xy))])
                 clear = self.path_clearance(pts_h, vertices, c.slow_clearance, memory.margin)
-                near = depth[binary > 0] <= cam.min_depth + 1e-6  # (an obstacle nearer than 0.9 m, how near unknown)
+                near = depth[binary > 0] <= self._at_min  # (an obstacle nearer than 0.9 m, how near unknown)
                 if near.any():  # the straight line toward the next vertex, as without tube_follows_path
                     clear = min(clear, self.tube_clearance(pts_h[near], direction, c.slow_clearance, memory.margin))
             else:
