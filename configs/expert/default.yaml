@@ -50,3 +50,10 @@ stuck_progress: 0.6
 # over boxes with its body (0.25 m tall, tilted in flight) below the band it had checked (2.05 m up) and clip
 # them (validation collisions 0.048 -> 0.022; test 0.060 both).
 height_tolerance: 0.08
+# Session 11: squeeze through at the guard radius itself (margin 0) after 30 frames without a map path. With
+# 90 frames the squeeze never came: a stalled copter backs off after stuck_frames (45) braking frames and
+# flies back with a normal margin, which restarts the count; the env's feasibility check has no margin, and
+# some doors are passable only with less than min_margin (validation success 0.922 -> 0.940, collisions
+# 0.022 -> 0.028, timeouts 0.055 -> 0.033; test 0.865 -> 0.895, collisions 0.060 both; README).
+squeeze_margin: 0.0
+squeeze_after: 30
