@@ -332,13 +332,15 @@ def _fly_episode(seed: int, max_steps: int, **expert_overrides: Any) -> tuple[di
 def test_last_resort_squeeze_passes_a_gap_the_normal_margin_closes():
     """Held-out world 10^6 + 147: a hanging box right behind a door leaves 0.93 m beside it, wider than the
     env's feasibility check (2 x 0.38 m) but closed at the planner's normal clearance (2 x (0.38 + 0.07) m).
-    Without ``squeeze_margin`` (the default preset) the expert brakes and turns in place until the time
-    limit; with it it squeezes through after ``squeeze_after`` frames without a path."""
+    Without ``squeeze_margin`` the expert brakes and turns in place until the time limit; with it (the
+    default preset since session 11: margin 0 after 30 frames) it squeezes through after ``squeeze_after``
+    frames without a path."""
 
     def fly(squeeze: float | None) -> tuple[dict, int]:
         return _fly_episode(1_000_147, 400, squeeze_margin=squeeze)
 
-    assert load_expert_config("default").squeeze_margin is None  # off: see the README (issue 3, session 7)
+    default = load_expert_config("default")
+    assert default.squeeze_margin == 0.0 and default.squeeze_after < default.stuck_frames  # README, session 11
     frozen, steps = fly(None)
     assert not frozen["is_success"] and not frozen["collision"] and steps == 400
     assert float(np.linalg.norm(frozen["position"][:2] - [3.25, 4.68])) < 0.5  # still beside its start
@@ -516,10 +518,12 @@ def test_own_route_goes_through_the_open_door_when_the_route_door_is_blocked():
 def test_a_stalled_copter_routes_round_a_blocked_door():
     """Validation world 1.5 x 10^6 + 389: a pillar 0.85 m behind the route's door closes it at the
     planner's clearance. After one stall the expert plans its own route over its memory, through another
-    door, and reaches the goal; following the env's route it brakes and backs off until the limit."""
-    own, steps = _fly_episode(1_500_389, 600)
+    door, and reaches the goal; following the env's route it brakes and backs off until the limit. (Both
+    without the default's squeeze, which since session 11 passes the pillar at the guard radius.)"""
+    no_squeeze = {"squeeze_margin": None, "squeeze_after": 90}
+    own, steps = _fly_episode(1_500_389, 600, **no_squeeze)
     assert own["is_success"] and not own["collision"] and steps < 550
-    env_route, steps = _fly_episode(1_500_389, 600, reroute_stalls=None)
+    env_route, steps = _fly_episode(1_500_389, 600, reroute_stalls=None, **no_squeeze)
     assert not env_route["is_success"] and not env_route["collision"] and steps == 600
 
 
