@@ -57,3 +57,9 @@ height_tolerance: 0.08
 # 0.022 -> 0.028, timeouts 0.055 -> 0.033; test 0.865 -> 0.895, collisions 0.060 both; README).
 squeeze_margin: 0.0
 squeeze_after: 30
+# Session 11: after backing off along the trail (down under a hanging obstacle flown under, say) the band is
+# the one nearest the copter's height, so a climb from there is checked as a height change (observed disc);
+# and the observed check is dropped after 90 frames without a path, as before the squeeze came at 30
+# (validation collisions 0.028 -> 0.022, timeouts 0.033 -> 0.037; test unchanged).
+band_after_retreat: true
+observed_after: 90

@@ -85,6 +85,9 @@ class ExpertConfig:
         low=0.0,
     )
     squeeze_after: int = param(90, "frames without a map path before squeeze_margin is tried", low=1)
+    observed_after: int | None = param(
+        None, "frames without a map path before observed_height_change is dropped (None: squeeze_after)", low=1
+    )
     stuck_progress: float | None = param(
         None,
         "the count of braking frames (stuck_frames) starts afresh only once the copter has flown this far from "
@@ -150,6 +153,12 @@ class ExpertConfig:
         "target band, not only the cell under its centre (an obstacle beside or under it, occluded when it "
         "was seen, stays unobserved); not after squeeze_after frames without a path; fewer collisions, "
         "more timeouts (session 8; on in the default preset since session 9)",
+    )
+    band_after_retreat: bool = param(
+        False,
+        "after backing off along the trail (which follows the trail's heights) the copter's band is the one "
+        "nearest its height, so that a height change from there is checked as one (observed disc, start "
+        "clear with the full margin); else the band it flew in before",
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
@@ -796,6 +805,8 @@ class FalterExpert:
             retreat = self._retreat(p, height, memory)
             if retreat is not None:
                 return PlanResult(retreat, binary, mode="backtrack")
+            if c.band_after_retreat:  # the retreat followed the trail's heights: the band is where it ended
+                memory.band = int(np.argmin(np.abs(np.asarray(c.band_centres) - height)))
         if memory.look_height is not None:
             if abs(memory.look_height - height) > c.height_tolerance and memory.look_frames < c.look_frames:
                 return PlanResult(self._look(wp, height, memory), binary, mode="look")
@@ -830,6 +841,7 @@ class FalterExpert:
             + [k for k in range(1, len(c.band_centres)) if k != memory.band]
         )
         frame = _FrameCache()  # band windows and their inflations, this frame
+        observed_until = c.squeeze_after if c.observed_after is None else c.observed_after
         clears, unobserved = self._other_bands_clear(omap, p, targets[0], half, height, frame)
         look_back = max(0.0, min(unobserved.values(), default=0.0))
         if c.vertical_first:
@@ -859,7 +871,7 @@ class FalterExpert:
                         frame,
                         squeeze=k == memory.band,
                         climb=bool(k) and c.band_centres[k] > height,
-                        observed=c.observed_height_change and memory.frozen < c.squeeze_after,
+                        observed=c.observed_height_change and memory.frozen < observed_until,
                     )
 
                 for i, target in enumerate(targets):
