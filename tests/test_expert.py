@@ -535,3 +535,18 @@ def test_a_copter_that_brakes_and_flies_in_place_stalls_once_the_count_survives_
     assert kept["is_success"] and not kept["collision"] and steps < 500
     cleared, steps = _fly_episode(1_500_074, 600, stuck_progress=None)
     assert not cleared["is_success"] and not cleared["collision"] and steps == 600
+
+
+def test_a_climb_after_backing_off_under_a_hanging_box_is_checked_as_a_height_change():
+    """Validation world 1.5 x 10^6 + 359: the copter flew under a hanging box (bottom 1.09 m) at
+    0.7 m, stalled and backed off along its trail, which keeps the trail's heights. Its band was still the
+    nominal one, so the climb back to 1.5 m under the box's edge was planned as no height change at all:
+    no check of the copter's disc in the band above, and it climbed into the box. With
+    ``band_after_retreat`` (the default preset) the band after the retreat is the one at the copter's
+    height, the climb is checked, and the copter reaches the goal."""
+    assert load_expert_config("default").band_after_retreat is True
+    checked, steps = _fly_episode(1_500_359, 400)
+    assert checked["is_success"] and not checked["collision"] and steps < 350
+    unchecked, steps = _fly_episode(1_500_359, 400, band_after_retreat=False)
+    assert unchecked["collision"] and steps < 250
+    assert unchecked["position"][2] < 1.1  # under the box, climbing
