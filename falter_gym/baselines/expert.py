@@ -81,7 +81,8 @@ class ExpertConfig:
         None,
         "a last resort: the clearance beyond the guard radius [m] also tried once the map planner has found no "
         "path for squeeze_after frames (retreats included), until it flies with a normal margin again "
-        "(None: never; the env's feasibility check needs 0; off in the default preset: README, expert)",
+        "(None: never; the env's feasibility check needs 0; 0 after 30 frames in the default preset since "
+        "session 11: README, expert)",
         low=0.0,
     )
     squeeze_after: int = param(90, "frames without a map path before squeeze_margin is tried", low=1)
@@ -151,7 +152,7 @@ class ExpertConfig:
         False,
         "a height change in place needs the copter's whole disc (radius copter_width / 2) observed in the "
         "target band, not only the cell under its centre (an obstacle beside or under it, occluded when it "
-        "was seen, stays unobserved); not after squeeze_after frames without a path; fewer collisions, "
+        "was seen, stays unobserved); not after observed_after frames without a path; fewer collisions, "
         "more timeouts (session 8; on in the default preset since session 9)",
     )
     band_after_retreat: bool = param(
