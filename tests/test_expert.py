@@ -550,3 +550,16 @@ def test_a_climb_after_backing_off_under_a_hanging_box_is_checked_as_a_height_ch
     unchecked, steps = _fly_episode(1_500_359, 400, band_after_retreat=False)
     assert unchecked["collision"] and steps < 250
     assert unchecked["position"][2] < 1.1  # under the box, climbing
+
+
+def test_the_observed_disc_check_keeps_its_own_frame_count_when_the_squeeze_comes_early():
+    """Validation world 1.5 x 10^6 + 399: ``observed_height_change`` is dropped after frames without a map
+    path so that a frozen copter gets out. That count was ``squeeze_after``; with the default's squeeze
+    at 30 frames (session 11) the check would go after 30 frames too (``observed_after=None``), and here
+    the copter then times out. With its own 90 frames (the default) it reaches the goal."""
+    default = load_expert_config("default")
+    assert default.squeeze_after == 30 and default.observed_after == 90
+    own, steps = _fly_episode(1_500_399, 600)
+    assert own["is_success"] and not own["collision"] and steps < 500
+    coupled, steps = _fly_episode(1_500_399, 600, observed_after=None)
+    assert not coupled["is_success"] and not coupled["collision"] and steps == 600

@@ -43,9 +43,11 @@ def test_quick_compare_config_points_at_shipped_files() -> None:
             assert (ROOT / entry.policy).is_file(), entry.policy
 
 
-def test_readme_results_table_is_the_committed_compare_output() -> None:
+@pytest.mark.parametrize(("marker", "report"), [("results", "full"), ("results-session11", "session11")])
+def test_readme_results_table_is_the_committed_compare_output(marker: str, report: str) -> None:
+    """Each generated block of the README is ``falter compare REPORT``'s ``results.md``, verbatim."""
     readme = (ROOT / "README.md").read_text()
-    block = re.search(r"<!-- results:start -->\n(.*?)<!-- results:end -->", readme, flags=re.S)
-    assert block, "README lacks the generated results block"
-    generated = (ROOT / "docs" / "results" / "full" / "results.md").read_text()
+    block = re.search(rf"<!-- {marker}:start -->\n(.*?)<!-- {marker}:end -->", readme, flags=re.S)
+    assert block, f"README lacks the generated block {marker}"
+    generated = (ROOT / "docs" / "results" / report / "results.md").read_text()
     assert block.group(1).strip() == generated.strip()
