@@ -36,11 +36,15 @@ def test_shipped_model_loads_and_acts_in_the_default_env(model: Path) -> None:
     env.close()
 
 
-def test_quick_compare_config_points_at_shipped_files() -> None:
-    cfg = load_run_config(CompareConfig, "quick", "compare")
+@pytest.mark.parametrize("name", ["quick", "session11"])
+def test_compare_config_points_at_shipped_files(name: str) -> None:
+    """The compare configs that run from a clean clone name only committed models and training logs."""
+    cfg = load_run_config(CompareConfig, name, "compare")
     for entry in cfg.policies:
         if entry.policy.endswith(".zip"):
             assert (ROOT / entry.policy).is_file(), entry.policy
+    for run in cfg.training_runs:
+        assert (ROOT / run / "imitation_log.json").is_file(), run
 
 
 @pytest.mark.parametrize(("marker", "report"), [("results", "full"), ("results-session11", "session11")])

@@ -435,6 +435,8 @@ class FalterExpert:
         # Samples along a min-depth pixel's ray up to its clamped point, closer than a map cell apart.
         self._near_samples = int(math.ceil(camera.min_depth / (0.9 * self.cfg.map_resolution)))
         self._at_min = camera.min_depth + 1e-6  # [m] readings at most this are clamped: an obstacle nearer
+        # Frames without a map path until observed_height_change is dropped.
+        self._observed_until = self.cfg.observed_after or self.cfg.squeeze_after
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, ...]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -842,7 +844,6 @@ class FalterExpert:
             + [k for k in range(1, len(c.band_centres)) if k != memory.band]
         )
         frame = _FrameCache()  # band windows and their inflations, this frame
-        observed_until = c.squeeze_after if c.observed_after is None else c.observed_after
         clears, unobserved = self._other_bands_clear(omap, p, targets[0], half, height, frame)
         look_back = max(0.0, min(unobserved.values(), default=0.0))
         if c.vertical_first:
@@ -872,7 +873,7 @@ class FalterExpert:
                         frame,
                         squeeze=k == memory.band,
                         climb=bool(k) and c.band_centres[k] > height,
-                        observed=c.observed_height_change and memory.frozen < observed_until,
+                        observed=c.observed_height_change and memory.frozen < self._observed_until,
                     )
 
                 for i, target in enumerate(targets):
