@@ -563,3 +563,73 @@ def test_the_observed_disc_check_keeps_its_own_frame_count_when_the_squeeze_come
     assert own["is_success"] and not own["collision"] and steps < 500
     coupled, steps = _fly_episode(1_500_399, 600, observed_after=None)
     assert not coupled["is_success"] and not coupled["collision"] and steps == 600
+
+
+def _seen(omap, band, x0, x1, y0, y1):
+    """Mark the cells of the rectangle [x0, x1] x [y0, y1] [m] observed in ``band``."""
+    xs, ys = np.meshgrid(np.arange(x0, x1 + 1e-9, 0.05), np.arange(y0, y1 + 1e-9, 0.05))
+    omap.mark_seen(np.column_stack([xs.ravel(), ys.ravel()]), band)
+
+
+def _memory_for(omap, trail: list[tuple[float, float, float]]) -> ExpertMemory:
+    return ExpertMemory(obstacles=omap, trail=list(trail), yaw=0.0)
+
+
+def test_a_trail_too_short_to_back_off_is_extended_through_observed_free_space():
+    """``retreat_into_seen``: the copter at the origin (its whole trail), the route waypoint straight ahead
+    (+x), a back-off of 1.5 m. With the band observed free 2 m behind it the trail gains a straight stretch
+    to (-1.45, 0.05), every map cell. Observed only from the cell [-0.8, -0.7) m on, straight back gives
+    0.8 m (in 0.1 m steps: 0.9 m would end at x = -0.85); turned by 45 deg toward -y it gives 1.2 m
+    (x = 0.05 - 1.2 cos 45 = -0.799; 1.3 m: -0.869), 90 deg only 1.0 m (y >= -1.0), so the trail ends at
+    the 45 deg point. Nothing observed behind: unchanged."""
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env, load_expert_config("default", retreat_into_seen=True))
+    env.close()
+    p, wp = np.array([0.05, 0.05]), np.array([1.0, 0.0, 0.0])
+
+    omap = _memory_map()
+    _seen(omap, 0, -2.0, 0.3, -1.0, 1.0)
+    memory = _memory_for(omap, [(0.05, 0.05, 1.5)])
+    expert._extend_trail(omap, p, wp, 1.5, memory)
+    assert len(memory.trail) == 16
+    np.testing.assert_allclose(memory.trail[0], (-1.45, 0.05, 1.5), atol=1e-9)
+    steps = np.diff(np.array(memory.trail)[:, 0])
+    np.testing.assert_allclose(steps, 0.1, atol=1e-9)  # one point per map cell, toward the copter
+
+    omap = _memory_map()
+    _seen(omap, 0, -0.75, 0.3, -1.0, 1.0)
+    memory = _memory_for(omap, [(0.05, 0.05, 1.5)])
+    expert._extend_trail(omap, p, wp, 1.5, memory)
+    run = 1.2 / np.sqrt(2.0)
+    np.testing.assert_allclose(memory.trail[0][:2], (0.05 - run, 0.05 - run), atol=1e-9)
+
+    omap = _memory_map()  # behind the copter never observed: no back-off to be had
+    memory = _memory_for(omap, [(0.05, 0.05, 1.5)])
+    expert._extend_trail(omap, p, wp, 1.5, memory)
+    assert memory.trail == [(0.05, 0.05, 1.5)]
+
+
+def test_a_back_off_changes_height_only_where_the_trail_did():
+    """``retreat_heights_in_place``: the trail came at 1.5 m to x = -0.9 m, descended there in place to
+    0.7 m and flew on at 0.7 m to the origin (under a hanging obstacle, say). Backing off from x = -0.5 m,
+    the old retreat already climbs (it steers at the trail point 0.4 m back, at 1.5 m: up > 0 under the
+    obstacle's edge); with the option it flies back level (up = 0, -x), and climbs in place, without
+    moving, once it has reached the point where the descent was."""
+    env = gym.make("falter_gym/Rooms-v0")
+    trail = [(-1.2 + 0.1 * i, 0.0, 1.5) for i in range(4)] + [(-0.8 + 0.1 * i, 0.0, 0.7) for i in range(9)]
+
+    def retreat(x: float, in_place: bool) -> np.ndarray:
+        expert = FalterExpert.from_env(env, load_expert_config("default", retreat_heights_in_place=in_place))
+        memory = _memory_for(_memory_map(), [t for t in trail if t[0] <= x + 1e-9])
+        memory.backtrack_left = 1.5
+        action = expert._retreat(np.array([x, 0.0]), 0.7, memory)
+        assert action is not None
+        return action
+
+    old = retreat(-0.5, in_place=False)
+    assert old[2] > 0.1 and old[0] < 0.0
+    level = retreat(-0.5, in_place=True)
+    assert level[2] == 0.0 and level[0] < -0.1 and level[1] == 0.0
+    there = retreat(-0.82, in_place=True)
+    assert there[0] == 0.0 and there[1] == 0.0 and there[2] > 0.1
+    env.close()

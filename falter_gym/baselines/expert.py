@@ -137,6 +137,40 @@ class ExpertConfig:
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
+    clear_with_columns: bool = param(
+        False,
+        "a band counts as clear over/under the first obstacle in the corridor when part of that obstacle is absent "
+        "(and observed) at the band's height, even where another part stands there too (a pillar less than a "
+        "copter width beyond a low box: passed round in that band); False: any part of it at the band's height "
+        "closes the band",
+    )
+    retreat_heights_in_place: bool = param(
+        False,
+        "a back-off along the trail changes height only in place, where the trail's height changed on the way "
+        "(as it was flown: height first, then on), and flies at the height it has up to there (False: it steers "
+        "at the height of the trail point 0.4 m ahead, climbing while it leaves from under a hanging obstacle)",
+    )
+    retreat_into_seen: bool = param(
+        False,
+        "when the own trail is shorter than a back-off needs (a copter stalled near its start), extend it at its "
+        "start straight away from the route waypoint (or up to 90 deg to either side) through observed free "
+        "space at cruise height, so that it can still back off to look or to plan afresh (False: no back-off "
+        "without a trail: such a copter braked in place until the time ran out)",
+    )
+    partial_in_current_band: bool = param(
+        False,
+        "a target out of reach in every band gets a partial path in the copter's current band too when the "
+        "nominal band has none (under a beam, with the nominal band closed above the copter: on toward the "
+        "target at the height it flies; False: the nominal band's only)",
+    )
+    partial_min_progress: float | None = param(
+        None,
+        "a partial path (toward the free cell nearest a target blocked in every band) that ends nearer than this "
+        "to the copter counts as no path [m]: it brakes (and, braking, backs off, reroutes, squeezes) instead of "
+        "steering at a cell beside itself, whose bearing flips from frame to frame (None: any partial path; "
+        "the copter then spun in place until the time ran out)",
+        low=0.0,
+    )
     climb_blind: bool = param(
         True,
         "climb in place into a band above even where the camera never saw it at the copter's own cell (it "
@@ -381,6 +415,8 @@ _TUBE_CHECK_DEG = 25.0
 room for the copter's half width at the stop distance)."""
 _RETREAT_LOOKAHEAD = 0.4
 """How far along the trail a retreating copter steers ahead of its nearest trail point [m]."""
+_RETREAT_TURNS_DEG = (0.0, 45.0, -45.0, 90.0, -90.0)
+"""Directions tried for a trail extension (``retreat_into_seen``), from straight away from the waypoint [deg]."""
 
 
 def _tilt(roll: float, pitch: float) -> np.ndarray:
@@ -793,6 +829,8 @@ class FalterExpert:
         p, binary, pts = self._update_memory(depth, state, memory)
         omap = memory.obstacles
         assert omap is not None
+        if c.retreat_into_seen and memory.stuck >= c.stuck_frames:
+            self._extend_trail(omap, p, wp, c.backtrack_distance, memory)
         if memory.stuck >= c.stuck_frames:
             if c.reroute_stalls is not None:
                 memory.stalls += 1
@@ -852,7 +890,8 @@ class FalterExpert:
         # Prefer a band in which the target itself is reachable; else the nominal band's partial path
         # (up to the free cell nearest the target).
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
-            for k in order if (require or not self.cfg.prefer_reachable_band) else [0]:
+            fallback = [0, memory.band] if c.partial_in_current_band and memory.band else [0]
+            for k in order if (require or not self.cfg.prefer_reachable_band) else fallback:
                 if k and k != memory.band and not clears[k]:
                     continue
                 path_xy = None
@@ -897,6 +936,9 @@ class FalterExpert:
                             path_xy = alt
                     if path_xy is not None:
                         break
+                if path_xy is not None and not require and c.partial_min_progress is not None:
+                    if float(np.linalg.norm(path_xy[-1] - p)) < c.partial_min_progress:
+                        path_xy = None  # the nearest free cell to the target is where the copter is
                 if path_xy is not None:
                     best = (0.0, k, path_xy, c.band_centres[k] if k else nominal)
                     break
@@ -915,6 +957,8 @@ class FalterExpert:
                     memory.looks += 1
                     memory.look_height, memory.look_frames = c.band_centres[k], 0
                     return PlanResult(self._look(wp, height, memory), binary, mode="look", extra={"band": k})
+        if not reachable and look_back > 0.0 and memory.probes < c.probe_retreats and c.retreat_into_seen:
+            self._extend_trail(omap, p, wp, look_back, memory)
         if not reachable and look_back > 0.0 and memory.probes < c.probe_retreats and len(memory.trail) > 1:
             # The target is out of reach in every band, and the gap under/over the obstacle in the way
             # is unobserved because the camera came too close to look under/over it: back off and look.
@@ -997,6 +1041,49 @@ class FalterExpert:
             extra={"clearance": clear, "band": memory.band},
         )
 
+    def _extend_trail(
+        self, omap: ObstacleMap, p: np.ndarray, wp: np.ndarray, distance: float, memory: ExpertMemory
+    ) -> None:
+        """Make the own trail at least ``distance`` [m] long for a back-off (``retreat_into_seen``): a point
+        before its start, straight away from the route waypoint ``wp`` (yaw frame [m]) or turned from that by
+        up to 90 deg, reached in a straight line through cells observed free at cruise height (guard radius
+        plus ``min_margin``): the furthest such point up to the length missing, in the first direction
+        that gives all of it, else the one that gives most. Leaves the trail alone when it is long enough or
+        no such point exists at least two map cells away."""
+        c, cam = self.cfg, self.camera
+        trail = memory.trail
+        length = sum(math.dist(a[:2], b[:2]) for a, b in zip(trail[:-1], trail[1:]))
+        need = distance - length
+        if need < c.map_resolution:
+            return
+        start = np.asarray(trail[0][:2], float) if trail else np.asarray(p, float)
+        away = -rotate_z(np.asarray(wp[:2], float), memory.yaw)
+        norm = float(np.linalg.norm(away))
+        if norm < 1e-6:
+            return
+        half = int(round(c.map_window / c.map_resolution))
+        occ, lo = omap.window(0, p, half, c.map_min_hits)
+        unseen, _ = omap.window(0, p, half, 10**6, unseen_blocks=True)
+        grid = inflate(occ, (cam.copter_width / 2.0 + c.min_margin) / c.map_resolution) | unseen
+        a = tuple(int(v) for v in omap.to_cell(start) - lo)
+        steps = np.arange(need, 2.0 * c.map_resolution - 1e-9, -c.map_resolution)  # [m], longest first
+        best: tuple[float, np.ndarray] | None = None
+        for turn_deg in _RETREAT_TURNS_DEG:
+            direction = rotate_z(away / norm, math.radians(turn_deg))
+            for run in steps:  # the furthest observed-free point in this direction
+                q = start + direction * run
+                if gridsearch.line_of_sight(grid, a, tuple(int(v) for v in omap.to_cell(q) - lo)):
+                    if best is None or run > best[0] + 1e-9:
+                        best = (float(run), q)
+                    break
+            if best is not None and best[0] >= need - 1e-9:
+                break
+        if best is not None:  # sampled every map cell, as the flown trail
+            h = trail[0][2] if trail else c.band_centres[0]
+            run, q = best
+            n = max(1, int(math.ceil(run / c.map_resolution)))
+            trail[:0] = [(*(start + (q - start) * (i / n)).tolist(), h) for i in range(n, 0, -1)]
+
     def _own_route(self, omap: ObstacleMap, p: np.ndarray, memory: ExpertMemory) -> Route | None:
         """The copter's own route (vertices [m]) from ``p`` to the goal, both in the odometry frame: A* on the
         memory's cruise band (known walls and mapped obstacles, inflated by the guard radius plus
@@ -1064,11 +1151,17 @@ class FalterExpert:
         tan_half = math.tan(math.radians(cam.vfov_deg / 2.0))
         for k in others:
             occk, _ = frame.window(omap, k, p, half, c.map_min_hits)
-            if (occk & first).any():
+            part = first
+            if c.clear_with_columns:  # judge the part absent at this height; the rest is passed round
+                part = first & ~occk
+                if not part.any():
+                    out[k] = False
+                    continue
+            elif (occk & first).any():
                 out[k] = False
                 continue
             unseen_k, _ = frame.window(omap, k, p, half, 10**6, unseen_blocks=True)
-            out[k] = not bool((unseen_k & first).any())  # the gap at that height has been observed
+            out[k] = not bool((unseen_k & part).any())  # the gap at that height has been observed
             if not out[k]:  # the band's edge nearest the camera's height is in view from this far
                 zc = c.band_centres[k]
                 edge = zc + c.band_half if zc < eye else zc - c.band_half
@@ -1429,7 +1522,12 @@ class FalterExpert:
         turning; None once ``backtrack_left`` is used up (the plan then starts afresh from there)."""
         c, cam = self.cfg, self.camera
         trail, reach = memory.trail, 2.0 * c.map_resolution
+        in_place = c.retreat_heights_in_place
         while len(trail) > 1 and math.dist(trail[-1][:2], p) < reach:
+            if in_place and abs(trail[-1][2] - height) > c.height_tolerance:
+                # Where the height changed on the way here: change it back in place, before flying on.
+                up = c.vertical_gain * (trail[-1][2] - height) / cam.max_speed
+                return np.clip(np.array([0.0, 0.0, up, 0.0], dtype=np.float32), -1.0, 1.0)
             memory.backtrack_left -= math.dist(trail[-1][:2], trail[-2][:2])
             trail.pop()
         if memory.backtrack_left <= 0.0 or len(trail) <= 1:
@@ -1443,7 +1541,14 @@ class FalterExpert:
             k -= 1
         if math.dist(trail[k][:2], p) < reach:  # the trail loops back past the copter: its next point
             k = len(trail) - 1
+        hold = None
+        if in_place:  # fly at the current height up to the first trail point at another height
+            for j in range(len(trail) - 1, k - 1, -1):
+                if abs(trail[j][2] - height) > c.height_tolerance:
+                    k, hold = j, height
+                    break
         tx, ty, th = trail[k]
+        th = th if hold is None else hold
         d = np.array([tx - p[0], ty - p[1]])
         dist = float(np.linalg.norm(d))
         d_yaw = rotate_z(d, -memory.yaw) / max(dist, 1e-6)
