@@ -315,9 +315,11 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
-def _fly_episode(seed: int, max_steps: int, **expert_overrides: Any) -> tuple[dict, int]:
-    """One Rooms-v0 episode of the default expert with ``expert_overrides``: the last info and the steps."""
-    env = gym.make("falter_gym/Rooms-v0", max_episode_steps=max_steps)
+def _fly_episode(
+    seed: int, max_steps: int, env_id: str = "falter_gym/Rooms-v0", **expert_overrides: Any
+) -> tuple[dict, int]:
+    """One episode of the default expert with ``expert_overrides``: the last info and the steps."""
+    env = gym.make(env_id, max_episode_steps=max_steps)
     expert = FalterExpert.from_env(env, load_expert_config("default", **expert_overrides))
     obs, info = env.reset(seed=seed)
     state, done, steps = None, False, 0
@@ -633,3 +635,16 @@ def test_a_back_off_changes_height_only_where_the_trail_did():
     there = retreat(-0.82, in_place=True)
     assert there[0] == 0.0 and there[1] == 0.0 and there[2] > 0.1
     env.close()
+
+
+def test_over_low_clutter_the_copter_plans_on_in_its_own_band():
+    """Corridor-v0 validation world 1.5 x 10^6 + 45: the copter flies over low boxes in the 2.55 m band and,
+    at 16 m, the target 3 m ahead is out of reach in every band. The partial path toward it was planned in
+    the nominal band only, where the copter's own cell lies over a box: no path at all, so it braked, backed
+    off and came back again and again. With ``partial_in_current_band`` (the default preset since session
+    12) the partial path is planned in the band it flies in, and it reaches the corridor's end."""
+    assert load_expert_config("default").partial_in_current_band is True
+    on, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0")
+    assert on["is_success"] and not on["collision"] and steps < 400
+    off, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0", partial_in_current_band=False)
+    assert not off["is_success"] and steps == 450

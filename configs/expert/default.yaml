@@ -63,3 +63,9 @@ squeeze_after: 30
 # (validation collisions 0.028 -> 0.022, timeouts 0.033 -> 0.037; test unchanged).
 band_after_retreat: true
 observed_after: 90
+# Session 12: a target out of reach in every band also gets a partial path in the copter's current band when
+# the nominal band has none: flying over low clutter in the 2.55 m band (or under a beam at 0.7 m), its own
+# cell closed in the nominal band, the copter had no path at all, braked, backed off and came back, again and again
+# (Corridor-v0 validation, 50 episodes: success 0.50 -> 0.64, collisions 0.26 -> 0.18, 69 % -> 74 % of the
+# corridor flown; Rooms-v0 validation 400: 0.940 -> 0.932, collisions 0.022 -> 0.028; README).
+partial_in_current_band: true

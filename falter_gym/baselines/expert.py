@@ -137,13 +137,6 @@ class ExpertConfig:
         "change height when the target is blocked at cruise height "
         "(experimental: passes hanging beams, but detours worse)",
     )
-    clear_with_columns: bool = param(
-        False,
-        "a band counts as clear over/under the first obstacle in the corridor when part of that obstacle is absent "
-        "(and observed) at the band's height, even where another part stands there too (a pillar less than a "
-        "copter width beyond a low box: passed round in that band); False: any part of it at the band's height "
-        "closes the band",
-    )
     retreat_heights_in_place: bool = param(
         False,
         "a back-off along the trail changes height only in place, where the trail's height changed on the way "
@@ -160,16 +153,9 @@ class ExpertConfig:
     partial_in_current_band: bool = param(
         False,
         "a target out of reach in every band gets a partial path in the copter's current band too when the "
-        "nominal band has none (under a beam, with the nominal band closed above the copter: on toward the "
-        "target at the height it flies; False: the nominal band's only)",
-    )
-    partial_min_progress: float | None = param(
-        None,
-        "a partial path (toward the free cell nearest a target blocked in every band) that ends nearer than this "
-        "to the copter counts as no path [m]: it brakes (and, braking, backs off, reroutes, squeezes) instead of "
-        "steering at a cell beside itself, whose bearing flips from frame to frame (None: any partial path; "
-        "the copter then spun in place until the time ran out)",
-        low=0.0,
+        "nominal band has none (flying over low clutter or under a beam, the copter's own cell closed in the "
+        "nominal band: on toward the target at the height it flies; False: the nominal band's only, and the "
+        "copter braked, backed off and came back again and again; true in the default preset since session 12)",
     )
     climb_blind: bool = param(
         True,
@@ -936,9 +922,6 @@ class FalterExpert:
                             path_xy = alt
                     if path_xy is not None:
                         break
-                if path_xy is not None and not require and c.partial_min_progress is not None:
-                    if float(np.linalg.norm(path_xy[-1] - p)) < c.partial_min_progress:
-                        path_xy = None  # the nearest free cell to the target is where the copter is
                 if path_xy is not None:
                     best = (0.0, k, path_xy, c.band_centres[k] if k else nominal)
                     break
@@ -1151,17 +1134,11 @@ class FalterExpert:
         tan_half = math.tan(math.radians(cam.vfov_deg / 2.0))
         for k in others:
             occk, _ = frame.window(omap, k, p, half, c.map_min_hits)
-            part = first
-            if c.clear_with_columns:  # judge the part absent at this height; the rest is passed round
-                part = first & ~occk
-                if not part.any():
-                    out[k] = False
-                    continue
-            elif (occk & first).any():
+            if (occk & first).any():
                 out[k] = False
                 continue
             unseen_k, _ = frame.window(omap, k, p, half, 10**6, unseen_blocks=True)
-            out[k] = not bool((unseen_k & part).any())  # the gap at that height has been observed
+            out[k] = not bool((unseen_k & first).any())  # the gap at that height has been observed
             if not out[k]:  # the band's edge nearest the camera's height is in view from this far
                 zc = c.band_centres[k]
                 edge = zc + c.band_half if zc < eye else zc - c.band_half
