@@ -41,8 +41,9 @@ def test_compare_config_points_at_shipped_files(name: str) -> None:
     """The compare configs that run from a clean clone name only committed models and training logs."""
     cfg = load_run_config(CompareConfig, name, "compare")
     for entry in cfg.policies:
-        if entry.policy.endswith(".zip"):
-            assert (ROOT / entry.policy).is_file(), entry.policy
+        for path in (entry.policy, *entry.other_seeds):
+            if path.endswith(".zip"):
+                assert (ROOT / path).is_file(), path
     for run in cfg.training_runs:
         assert (ROOT / run / "imitation_log.json").is_file(), run
 
