@@ -1,7 +1,7 @@
 # Session 11: two DAgger agents that session 11's expert (squeeze, band_after_retreat) taught at
 # dagger_long's data size (configs/agents/dagger_long.yaml), without and with its obstacle memory as a
-# second image (policy.memory_map=48), beside the expert (the current default preset: session 12's since
-# session 12), random actions and the shipped model (models/dagger/), on the same 100 held-out Rooms-v0
+# second image (policy.memory_map=48), beside the expert (the current default preset: session 12's when
+# last run), random actions and the shipped model (models/dagger/), on the same 100 held-out Rooms-v0
 # episodes as configs/compare/full.yaml (whose other rows' runs were not on this session's machine). The
 # memory-map agent has three training seeds (session 12 trained seeds 1 and 2 with session 11's expert):
 # its row is seed 0, the IQM table below the main one is over all three. All models are shipped

@@ -875,8 +875,8 @@ class FalterExpert:
             order = clear + [k for k in order if k not in clear]
         # Prefer a band in which the target itself is reachable; else the nominal band's partial path
         # (up to the free cell nearest the target).
+        fallback = [0, memory.band] if c.partial_in_current_band and memory.band else [0]  # partial-path bands
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
-            fallback = [0, memory.band] if c.partial_in_current_band and memory.band else [0]
             for k in order if (require or not self.cfg.prefer_reachable_band) else fallback:
                 if k and k != memory.band and not clears[k]:
                     continue
