@@ -94,3 +94,75 @@ def test_compiled_wall_test_equals_the_reference() -> None:
     fast, slow = rays_meet_known(points, *args), rays_meet_known_reference(points, *args)
     np.testing.assert_array_equal(fast, slow)
     assert 0 < fast.sum() < len(fast)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_compiled_band_window_equals_the_map_window(seed: int) -> None:
+    """The expert's compiled window (occupied, known and unseen cells of one band) gives the cells of
+    ObstacleMap.window, with windows reaching off the map (off-map cells occupied)."""
+    from falter_gym.baselines.kernels import band_window
+
+    rng = np.random.default_rng(seed)
+    omap = ObstacleMap.empty(4.0, 0.1, (1.5, 0.7), 0.25)
+    omap.counts[:] = rng.integers(0, 4, omap.counts.shape)
+    assert omap.seen is not None
+    omap.seen[:] = rng.random(omap.seen.shape) < 0.6
+    if seed % 2:
+        omap.add_known(rng.uniform(-2.0, 2.0, (80, 2)))
+    for centre in (np.zeros(2), rng.uniform(-2.5, 2.5, 2), np.array([1.95, -1.9])):
+        for band, hits, unseen in ((0, 2, False), (1, 1, True), (0, 10**6, True)):
+            fast, lo_fast = band_window(omap, band, centre, 7, hits, unseen)
+            slow, lo_slow = omap.window(band, centre, 7, hits, unseen)
+            np.testing.assert_array_equal(lo_fast, lo_slow)
+            np.testing.assert_array_equal(fast, slow)
+            assert 0 < slow.sum() < slow.size or not unseen
+
+
+def test_compiled_nearest_free_cell_equals_the_reference() -> None:
+    """Random grids: the same cell as the argwhere/argmin reference (the first in row-major order among
+    equally near ones); hand-made: ties, and None on a full grid."""
+    from falter_gym.baselines.kernels import nearest_free, nearest_free_reference
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        grid = rng.random((21, 21)) < rng.uniform(0.3, 0.99)
+        cell = (int(rng.integers(0, 21)), int(rng.integers(0, 21)))
+        assert nearest_free(grid, cell) == nearest_free_reference(grid, cell)
+    grid = np.ones((5, 5), bool)
+    assert nearest_free(grid, (2, 2)) is None and nearest_free_reference(grid, (2, 2)) is None
+    grid[2, 0] = grid[2, 4] = grid[0, 2] = False  # all 2 cells from the centre: the first row wins
+    assert nearest_free(grid, (2, 2)) == (0, 2)
+
+
+def test_compiled_tube_check_equals_the_reference_and_hand_computed_hits() -> None:
+    """The swept-tube check: the compiled loop's first hit equals numpy's on random clouds; hand-computed,
+    along +x from (1, 0, 0) with half axes 0.45 (y) and 0.2 (z): a point at x = 2 on the axis is 1 m along;
+    0.4 m to the side it is inside, 0.5 m outside; 0.3 m above outside; behind the start or beyond the
+    length never."""
+    from falter_gym.baselines.kernels import tube_first_hit, tube_first_hit_reference
+
+    u, horiz, vert = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    start = np.array([1.0, 0.0, 0.0])
+
+    def hit(*pts: tuple[float, float, float], length: float = 2.2) -> float:
+        p = np.array(pts, float)
+        fast = tube_first_hit(p, start, u, horiz, vert, 0.45, 0.2, length)
+        assert fast == tube_first_hit_reference(p, start, u, horiz, vert, 0.45, 0.2, length)
+        return fast
+
+    assert hit((2.0, 0.0, 0.0)) == pytest.approx(1.0)
+    assert hit((2.5, 0.4, 0.0), (2.0, 0.5, 0.0)) == pytest.approx(1.5)
+    assert hit((2.0, 0.0, 0.3)) == 2.2
+    assert hit((0.5, 0.0, 0.0), (3.5, 0.0, 0.0)) == 2.2
+    assert hit((3.5, 0.0, 0.0), length=3.0) == pytest.approx(2.5)
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        cloud = rng.uniform(-1.0, 3.0, (300, 3))
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        h = np.array([-d[1], d[0], 0.0]) / np.hypot(d[0], d[1])
+        v = np.cross(d, h)
+        s = rng.uniform(-0.5, 0.5, 3)
+        assert tube_first_hit(cloud, s, d, h, v, 0.45, 0.2, 2.2) == tube_first_hit_reference(
+            cloud, s, d, h, v, 0.45, 0.2, 2.2
+        )

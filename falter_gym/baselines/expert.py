@@ -19,7 +19,14 @@ from typing import Any
 import cv2
 import numpy as np
 
-from falter_gym.baselines.kernels import map_frame_points, mark_band_rays, rays_meet_known
+from falter_gym.baselines.kernels import (
+    band_window,
+    map_frame_points,
+    mark_band_rays,
+    nearest_free,
+    rays_meet_known,
+    tube_first_hit,
+)
 from falter_gym.config import build, load_yaml, param, resolve_preset
 from falter_gym.envs import gridsearch
 from falter_gym.envs.route import Route
@@ -379,7 +386,7 @@ class _FrameCache:
         key = (band, min_hits, unseen_blocks)
         hit = self.windows.get(key)
         if hit is None:
-            hit = self.windows[key] = omap.window(band, p, half, min_hits, unseen_blocks)
+            hit = self.windows[key] = band_window(omap, band, p, half, min_hits, unseen_blocks)
             hit[0].flags.writeable = False
         return hit
 
@@ -1308,12 +1315,15 @@ class FalterExpert:
         goal_cell = frame.goals[key]
         if goal_cell is None:
             return None
-        if require_goal and np.hypot(*(np.asarray(goal_cell) - np.clip(wanted, 0, grid.shape[0] - 1))) > 1.5:
-            return None  # the target itself is blocked in this band
+        if require_goal:
+            top = grid.shape[0] - 1
+            wr, wc = min(max(int(wanted[0]), 0), top), min(max(int(wanted[1]), 0), top)
+            if math.hypot(goal_cell[0] - wr, goal_cell[1] - wc) > 1.5:
+                return None  # the target itself is blocked in this band
         if previous is not None and len(previous) >= 2:
-            rest = [tuple(int(v) for v in omap.to_cell(q) - lo) for q in previous[1:-1]]
-            rest = [r for r in rest if 0 <= r[0] < grid.shape[0] and 0 <= r[1] < grid.shape[1]]
-            while rest and np.hypot(*np.subtract(rest[0], start)) <= 2:  # vertices reached
+            inner = (omap.to_cell(previous[1:-1]) - lo).tolist() if len(previous) > 2 else []
+            rest = [(r, k) for r, k in inner if 0 <= r < grid.shape[0] and 0 <= k < grid.shape[1]]
+            while rest and math.hypot(rest[0][0] - start[0], rest[0][1] - start[1]) <= 2:  # vertices reached
                 rest.pop(0)
             if rest:
                 chain = [start, *rest, goal_cell]
@@ -1369,11 +1379,7 @@ class FalterExpert:
         gi = tuple(int(v) for v in np.clip(np.rint(g), 0, n - 1))
         if not grid[gi]:
             return gi
-        free = np.argwhere(~grid)
-        if len(free) == 0:
-            return None
-        j = int(np.argmin(((free - np.asarray(gi)) ** 2).sum(axis=1)))
-        return int(free[j, 0]), int(free[j, 1])
+        return nearest_free(grid, gi)
 
     def tube_clearance(
         self, points: np.ndarray, direction: np.ndarray, length: float, margin: float | None = None
@@ -1383,13 +1389,26 @@ class FalterExpert:
 
         ``points``: ``(N, 3)`` obstacle points in the camera frame [m] (pixels nearer than max_depth).
         """
+        return self._tube_first_hit(points, np.zeros(3), direction, length, margin)
+
+    def _tube_first_hit(
+        self, points: np.ndarray, start: np.ndarray, direction: np.ndarray, length: float, margin: float | None
+    ) -> float:
+        """:meth:`tube_clearance` of ``points - start`` (compiled: one pass, no copies)."""
         d = np.asarray(direction, float)
         n = float(np.linalg.norm(d))
         if n < 1e-9 or len(points) == 0:
             return length
-        along = points @ (d / n)
-        hits = along[self.tube_hits(points, d, length, margin)]
-        return float(hits.min()) if len(hits) else length
+        u = d / n
+        horiz = np.array([-u[1], u[0], 0.0])
+        hn = float(np.linalg.norm(horiz))
+        horiz = horiz / hn if hn > 1e-9 else np.array([0.0, 1.0, 0.0])
+        vert = np.cross(u, horiz)
+        m = self.cfg.tube_margin if margin is None else margin
+        rw = self.camera.copter_width / 2.0 + m
+        rh = self.camera.copter_height / 2.0 + m
+        pts = np.ascontiguousarray(points, dtype=float)
+        return float(tube_first_hit(pts, start, u, horiz, vert, rw, rh, length))
 
     def path_clearance(
         self, points: np.ndarray, vertices: np.ndarray, length: float, margin: float | None = None
@@ -1406,7 +1425,7 @@ class FalterExpert:
             if n < 1e-9:
                 continue
             run = min(n, length - travelled)
-            hit = self.tube_clearance(points - start, seg, run, margin)
+            hit = self._tube_first_hit(points, start, seg, run, margin)
             if hit < run:
                 return travelled + hit
             travelled += run

@@ -397,3 +397,136 @@ def map_frame_points(
         np.asarray(omap.band_centres, float),
         float(omap.band_half),
     )
+
+
+@_jit
+def _nb_band_window(counts, band, known, seen, r_lo, c_lo, size, min_hits, use_known, use_seen):  # type: ignore[no-untyped-def]
+    n = counts.shape[1]
+    out = np.ones((size, size), np.bool_)
+    for i in range(size):
+        r = r_lo + i
+        if r < 0 or r >= n:
+            continue
+        for j in range(size):
+            col = c_lo + j
+            if col < 0 or col >= n:
+                continue
+            occupied = counts[band, r, col] >= min_hits
+            if use_known and known[r, col]:
+                occupied = True
+            if use_seen and not seen[band, r, col]:
+                occupied = True
+            out[i, j] = occupied
+    return out
+
+
+def band_window(
+    omap: ObstacleMap, band: int, centre_xy: np.ndarray, half_cells: int, min_hits: int, unseen_blocks: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exactly :meth:`ObstacleMap.window` (the same cells), in one compiled pass over the window."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        return omap.window(band, centre_xy, half_cells, min_hits, unseen_blocks)
+    lo = omap.to_cell(centre_xy) - half_cells
+    use_known = omap.known is not None
+    use_seen = unseen_blocks and omap.seen is not None
+    dummy = np.zeros((1, 1), np.bool_)
+    out = _nb_band_window(
+        omap.counts,
+        int(band),
+        omap.known if use_known else dummy,
+        omap.seen if use_seen else dummy[None],
+        int(lo[0]),
+        int(lo[1]),
+        2 * int(half_cells) + 1,
+        int(min_hits),
+        use_known,
+        use_seen,
+    )
+    return out, lo
+
+
+@_jit
+def _nb_nearest_free(grid, r0, c0):  # type: ignore[no-untyped-def]
+    best, br, bc = -1, -1, -1
+    for r in range(grid.shape[0]):
+        dr = r - r0
+        for c in range(grid.shape[1]):
+            if not grid[r, c]:
+                dc = c - c0
+                d2 = dr * dr + dc * dc
+                if best < 0 or d2 < best:
+                    best, br, bc = d2, r, c
+    return br, bc
+
+
+def nearest_free_reference(grid: np.ndarray, cell: tuple[int, int]) -> tuple[int, int] | None:
+    """The free cell of ``grid`` nearest to ``cell`` (squared cell distance; the first in row-major order
+    among equals), or None when every cell is occupied."""
+    free = np.argwhere(~grid)
+    if len(free) == 0:
+        return None
+    j = int(np.argmin(((free - np.asarray(cell)) ** 2).sum(axis=1)))
+    return int(free[j, 0]), int(free[j, 1])
+
+
+def nearest_free(grid: np.ndarray, cell: tuple[int, int]) -> tuple[int, int] | None:
+    """Exactly :func:`nearest_free_reference`, compiled (no list of all free cells)."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        return nearest_free_reference(grid, cell)
+    r, c = _nb_nearest_free(np.ascontiguousarray(grid, dtype=np.bool_), int(cell[0]), int(cell[1]))
+    return None if r < 0 else (int(r), int(c))
+
+
+@_jit
+def _nb_tube_first_hit(points, s0, s1, s2, u, horiz, vert, rw, rh, length):  # type: ignore[no-untyped-def]
+    best = length
+    for i in range(points.shape[0]):
+        p0, p1, p2 = points[i, 0] - s0, points[i, 1] - s1, points[i, 2] - s2
+        a = p0 * u[0] + p1 * u[1] + p2 * u[2]
+        if not (a > 0.0 and a < length):
+            continue
+        l0, l1, l2 = p0 - a * u[0], p1 - a * u[1], p2 - a * u[2]
+        h = (l0 * horiz[0] + l1 * horiz[1] + l2 * horiz[2]) / rw
+        v = (l0 * vert[0] + l1 * vert[1] + l2 * vert[2]) / rh
+        if h * h + v * v < 1.0 and a < best:
+            best = a
+    return best
+
+
+def tube_first_hit(
+    points: np.ndarray,
+    start: np.ndarray,
+    u: np.ndarray,
+    horiz: np.ndarray,
+    vert: np.ndarray,
+    rw: float,
+    rh: float,
+    length: float,
+) -> float:
+    """The least distance [m] along the unit ``u`` from ``start`` of the ``(N, 3)`` ``points`` [m] inside the
+    elliptic tube (half axes ``rw`` along ``horiz``, ``rh`` along ``vert`` [m]) between 0 and ``length``;
+    ``length`` if none (the expert's swept-tube check)."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        return tube_first_hit_reference(points, start, u, horiz, vert, rw, rh, length)
+    s = np.asarray(start, float)
+    return float(_nb_tube_first_hit(points, float(s[0]), float(s[1]), float(s[2]), u, horiz, vert, rw, rh, length))
+
+
+def tube_first_hit_reference(
+    points: np.ndarray,
+    start: np.ndarray,
+    u: np.ndarray,
+    horiz: np.ndarray,
+    vert: np.ndarray,
+    rw: float,
+    rh: float,
+    length: float,
+) -> float:
+    """:func:`tube_first_hit` with numpy (the products summed in index order, as the compiled loop)."""
+    p = np.asarray(points, float) - np.asarray(start, float)
+    along = p[:, 0] * u[0] + p[:, 1] * u[1] + p[:, 2] * u[2]
+    lat = p - along[:, None] * u
+    h = (lat[:, 0] * horiz[0] + lat[:, 1] * horiz[1] + lat[:, 2] * horiz[2]) / rw
+    v = (lat[:, 0] * vert[0] + lat[:, 1] * vert[1] + lat[:, 2] * vert[2]) / rh
+    hits = along[(h * h + v * v < 1.0) & (along > 0.0) & (along < length)]
+    return float(hits.min()) if len(hits) else float(length)
