@@ -1403,7 +1403,8 @@ class FalterExpert:
         horiz = np.array([-u[1], u[0], 0.0])
         hn = float(np.linalg.norm(horiz))
         horiz = horiz / hn if hn > 1e-9 else np.array([0.0, 1.0, 0.0])
-        vert = np.cross(u, horiz)
+        (u0, u1, u2), (h0, h1, h2) = u.tolist(), horiz.tolist()
+        vert = np.array([u1 * h2 - u2 * h1, u2 * h0 - u0 * h2, u0 * h1 - u1 * h0])  # u x horiz, as np.cross
         m = self.cfg.tube_margin if margin is None else margin
         rw = self.camera.copter_width / 2.0 + m
         rh = self.camera.copter_height / 2.0 + m
@@ -1433,27 +1434,6 @@ class FalterExpert:
                 break
             start = v
         return length
-
-    def tube_hits(
-        self, points: np.ndarray, direction: np.ndarray, length: float, margin: float | None = None
-    ) -> np.ndarray:
-        """``(N,)`` bool: the ``points`` [m] inside the swept tube of :meth:`tube_clearance` up to ``length``."""
-        d = np.asarray(direction, float)
-        n = float(np.linalg.norm(d))
-        if n < 1e-9 or len(points) == 0:
-            return np.zeros(len(points), bool)
-        u = d / n
-        along = points @ u
-        lateral = points - along[:, None] * u
-        horiz = np.array([-u[1], u[0], 0.0])
-        hn = float(np.linalg.norm(horiz))
-        horiz = horiz / hn if hn > 1e-9 else np.array([0.0, 1.0, 0.0])
-        vert = np.cross(u, horiz)
-        m = self.cfg.tube_margin if margin is None else margin
-        rw = self.camera.copter_width / 2.0 + m
-        rh = self.camera.copter_height / 2.0 + m
-        inside = ((lateral @ horiz) / rw) ** 2 + ((lateral @ vert) / rh) ** 2 < 1.0
-        return inside & (along > 0.0) & (along < length)
 
     def _speed_factor(self, clearance: float) -> float:
         c = self.cfg
