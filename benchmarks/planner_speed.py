@@ -2,26 +2,34 @@
 
 Frames are recorded from held-out Rooms-v0 episodes flown by the expert itself; every frame is then
 re-planned from a fresh copy of the expert's memory at that frame, so each preset times the same work.
-Printed beside the spiral search with a naive per-pixel rectangle check, measured in the same run.
+Printed beside the spiral search with a naive per-pixel rectangle check, measured in the same run, and
+beside the same expert with the numpy references of its compiled loops (``baselines.kernels``) swapped in,
+timed frame by frame alternately with the compiled one (a ratio that a busy host's slow phases, which shift
+a single run's median by up to 30 %, hardly move).
 
-    python benchmarks/planner_speed.py [--frames 300] [--core 0]
+    python benchmarks/planner_speed.py [--frames 300] [--core 0] [--repeats 1]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import os
 import statistics
 import time
+from collections.abc import Iterator
+from unittest import mock
 
 import gymnasium as gym
 import numpy as np
 
 import falter_gym  # noqa: F401
-from falter_gym.baselines import FalterExpert
+import falter_gym.baselines.expert as expert_module
+from falter_gym.baselines import FalterExpert, kernels
 from falter_gym.baselines.expert import ExpertMemory
 from falter_gym.planning import binary_depth, find_safe_area, naive_find_safe_area
+from falter_gym.planning.obstacle_map import ObstacleMap
 from falter_gym.planning.safe_area import scaled_rect_wh
 
 
@@ -44,14 +52,53 @@ def record(width: int, height: int, n_frames: int) -> list[tuple[dict, ExpertMem
     return out
 
 
-def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]]) -> list[float]:
+def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], repeats: int = 1) -> list[float]:
+    """Seconds per frame: the least of ``repeats`` timings of each frame (each from a fresh copy of its
+    memory), so that a busy host's stalls do not count (repeats = 1: one timing)."""
     times = []
     for obs, memory in frames:
-        mem = copy.deepcopy(memory)
-        t0 = time.perf_counter()
-        expert.plan(obs["depth"], obs["state"], mem)
-        times.append(time.perf_counter() - t0)
+        best = float("inf")
+        for _ in range(repeats):
+            mem = copy.deepcopy(memory)
+            t0 = time.perf_counter()
+            expert.plan(obs["depth"], obs["state"], mem)
+            best = min(best, time.perf_counter() - t0)
+        times.append(best)
     return times
+
+
+@contextlib.contextmanager
+def numpy_references() -> Iterator[None]:
+    """The expert with the numpy reference of each of its compiled loops (the same results, tested in
+    ``tests/test_expert_kernels.py``)."""
+    with mock.patch.multiple(
+        expert_module,
+        band_window=ObstacleMap.window,
+        nearest_free=kernels.nearest_free_reference,
+        tube_first_hit=kernels.tube_first_hit_reference,
+        mark_band_rays=kernels.mark_band_rays_reference,
+        map_frame_points=kernels.map_frame_points_reference,
+        rays_meet_known=kernels.rays_meet_known_reference,
+    ):
+        yield
+
+
+def compiled_vs_references(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], repeats: int) -> float:
+    """Median over frames of (time with the numpy references) / (time compiled), each the least of
+    ``repeats`` timings, the two timed one after the other, frame by frame, in alternating order."""
+    ratios = []
+    for i, frame in enumerate(frames):
+        compiled = reference = float("inf")
+        for r in range(max(repeats, 1)):
+            for use_reference in (True, False) if (i + r) % 2 else (False, True):
+                with numpy_references() if use_reference else contextlib.nullcontext():
+                    t = time_frames(expert, [frame])[0]
+                if use_reference:
+                    reference = min(reference, t)
+                else:
+                    compiled = min(compiled, t)
+        ratios.append(reference / compiled)
+    return statistics.median(ratios)
 
 
 def summary(times: list[float]) -> str:
@@ -63,6 +110,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=300)
     parser.add_argument("--core", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=1, help="time each frame this often, keep the least")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.core})
@@ -74,9 +122,12 @@ def main() -> None:
         print(f"\n{width}x{height}, {len(frames)} frames from held-out Rooms-v0 episodes")
         for preset in ("default", "thesis"):
             expert = FalterExpert.from_env(env, preset)
-            times = time_frames(expert, frames)
+            times = time_frames(expert, frames, args.repeats)
             med = statistics.median(times) * 1e3
             print(f"  expert[{preset:7s}] {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)")
+            if preset == "default":
+                ratio = compiled_vs_references(expert, frames, args.repeats)
+                print(f"  expert[{preset:7s}] with the numpy references of its compiled loops: {ratio:.2f}x the time")
         rect = scaled_rect_wh((width, height))
         binaries = [binary_depth(falter_gym.depth_to_metres(o["depth"][0])) for o, _ in frames[: min(len(frames), 60)]]
         fast, naive = [], []
