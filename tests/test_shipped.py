@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from falter_gym.agents.config import CompareConfig, load_run_config
-from falter_gym.agents.policies import SB3Policy
+from falter_gym.agents.policies import ENSEMBLE_PREFIX, SB3Policy, ensemble_paths
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = sorted((ROOT / "models").glob("*/model.zip"))
@@ -41,9 +41,10 @@ def test_compare_config_points_at_shipped_files(name: str) -> None:
     """The compare configs that run from a clean clone name only committed models and training logs."""
     cfg = load_run_config(CompareConfig, name, "compare")
     for entry in cfg.policies:
-        for path in (entry.policy, *entry.other_seeds):
-            if path.endswith(".zip"):
-                assert (ROOT / path).is_file(), path
+        for spec in (entry.policy, *entry.other_seeds):
+            for path in ensemble_paths(spec) if spec.startswith(ENSEMBLE_PREFIX) else [spec]:
+                if path.endswith(".zip"):
+                    assert (ROOT / path).is_file(), path
     for run in cfg.training_runs:
         assert (ROOT / run / "imitation_log.json").is_file(), run
 
