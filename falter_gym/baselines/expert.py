@@ -1355,15 +1355,10 @@ class FalterExpert:
         """The free cell of ``grid`` nearest to ``cell`` within ``radius`` [cells], or None."""
         r = int(math.ceil(radius))
         r0, c0 = max(0, cell[0] - r), max(0, cell[1] - r)
-        patch = grid[r0 : cell[0] + r + 1, c0 : cell[1] + r + 1]
-        free = np.argwhere(~patch)
-        if len(free) == 0:
+        found = nearest_free(grid[r0 : cell[0] + r + 1, c0 : cell[1] + r + 1], (cell[0] - r0, cell[1] - c0))
+        if found is None or (found[0] + r0 - cell[0]) ** 2 + (found[1] + c0 - cell[1]) ** 2 > radius**2:
             return None
-        d2 = ((free + (r0, c0) - np.asarray(cell)) ** 2).sum(axis=1)
-        j = int(np.argmin(d2))
-        if d2[j] > radius**2:
-            return None
-        return int(free[j, 0] + r0), int(free[j, 1] + c0)
+        return found[0] + r0, found[1] + c0
 
     @staticmethod
     def _window_goal(grid: np.ndarray, goal: np.ndarray, start: tuple[int, int]) -> tuple[int, int] | None:
