@@ -96,6 +96,24 @@ def cmd_expert(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_trace(args: argparse.Namespace) -> int:
+    """One episode of the expert, step by step: its decisions, and what it ended next to."""
+    from falter_gym.baselines import FalterExpert
+    from falter_gym.baselines.trace import nearest_primitives, trace_episode
+
+    env = gym.make(args.env, config=args.config)
+    steps, info = trace_episode(env, FalterExpert.from_env(env, args.preset), args.seed)
+    for s in steps:
+        if s.step % args.every == 0 or s.step == len(steps) - 1:
+            print(s.line())
+    end = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+    print(f"end: {end} after {len(steps)} steps at {np.round(np.asarray(info['position']), 2).tolist()}")
+    for dist, kind, ident in nearest_primitives(env.unwrapped.world.primitives, np.asarray(info["position"])):
+        print(f"  {dist:.3f} m from a {kind} (obstacle {ident})")
+    env.close()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="falter", description="falter_gym: depth-camera quadrocopter navigation")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -115,6 +133,13 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.add_argument("--workers", type=int, default=1, help="evaluation processes")
     ex.set_defaults(func=cmd_expert)
+    tr = sub.add_parser("trace", help="one episode of the FALTER expert step by step (mode, band, path; what it hit)")
+    tr.add_argument("seed", type=int, help="the episode's seed (held-out split from 10^6, validation from 1.5*10^6)")
+    tr.add_argument("--env", default="falter_gym/Rooms-v0", choices=sorted(falter_gym.ENV_IDS))
+    tr.add_argument("--config", default="default", help="env preset or YAML path")
+    tr.add_argument("--preset", default="default", help="expert preset (configs/expert: default, thesis) or YAML")
+    tr.add_argument("--every", type=int, default=1, help="print every N-th step (and the last)")
+    tr.set_defaults(func=cmd_trace)
     agents_cli.add_parsers(sub)
     figures_cli.add_parser(sub)
     from falter_gym.perception.bench import add_parser as add_perception_bench

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from falter_gym.envs.primitives import Kind, Primitives
+from falter_gym.envs.primitives import Kind, Primitives, primitive_distances
 
 #: Metrics summarised per policy, in table order, with their units.
 METRICS: dict[str, str] = {
@@ -97,24 +97,11 @@ def soft_spl(start_distance: float, final_distance: float, shortest: float, path
 def surface_distance(points: np.ndarray, prims: Primitives, skip: Sequence[Kind] = ()) -> np.ndarray:
     """Distance [m] from each point ``(T, 3)`` to the nearest surface of the primitives (boxes rotated
     about z, upright cylinders), leaving out the kinds in ``skip``; 0 inside a primitive."""
-    pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    best = np.full(len(pts), np.inf)
-    keep = np.array([k not in skip for k in prims.box_kinds], dtype=bool)
-    boxes = prims.boxes[keep] if len(prims.boxes) else prims.boxes
-    if len(boxes):
-        rel = pts[:, None, :] - boxes[None, :, :3]
-        c, s = np.cos(boxes[:, 6]), np.sin(boxes[:, 6])
-        local = np.stack([c * rel[..., 0] + s * rel[..., 1], -s * rel[..., 0] + c * rel[..., 1], rel[..., 2]], -1)
-        outside = np.maximum(np.abs(local) - boxes[None, :, 3:6], 0.0)
-        best = np.minimum(best, np.linalg.norm(outside, axis=-1).min(axis=1))
-    keep = np.array([k not in skip for k in prims.cylinder_kinds], dtype=bool)
-    cyl = prims.cylinders[keep] if len(prims.cylinders) else prims.cylinders
-    if len(cyl):
-        radial = np.hypot(pts[:, None, 0] - cyl[None, :, 0], pts[:, None, 1] - cyl[None, :, 1]) - cyl[None, :, 3]
-        vertical = np.abs(pts[:, None, 2] - cyl[None, :, 2]) - cyl[None, :, 4]
-        d = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
-        best = np.minimum(best, d.min(axis=1))
-    return best
+    box_d, cyl_d = primitive_distances(points, prims)
+    keep_box = np.array([k not in skip for k in prims.box_kinds], dtype=bool)
+    keep_cyl = np.array([k not in skip for k in prims.cylinder_kinds], dtype=bool)
+    every = np.hstack([box_d[:, keep_box] if len(keep_box) else box_d, cyl_d[:, keep_cyl] if len(keep_cyl) else cyl_d])
+    return every.min(axis=1) if every.shape[1] else np.full(len(box_d), np.inf)
 
 
 def bootstrap_ci(

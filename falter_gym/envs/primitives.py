@@ -112,3 +112,23 @@ def box_corners_xy(box: np.ndarray) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     rot = np.array([[c, -s], [s, c]])
     return local @ rot.T + np.array([cx, cy])
+
+
+def primitive_distances(points: np.ndarray, prims: Primitives) -> tuple[np.ndarray, np.ndarray]:
+    """Distance [m] from each point ``(T, 3)`` to the surface of each box ``(T, n_boxes)`` (rotated about z)
+    and of each upright cylinder ``(T, n_cylinders)``; 0 inside a primitive."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    box_d, cyl_d = np.zeros((len(pts), prims.n_boxes)), np.zeros((len(pts), prims.n_cylinders))
+    boxes = prims.boxes
+    if len(boxes):
+        rel = pts[:, None, :] - boxes[None, :, :3]
+        c, s = np.cos(boxes[:, 6]), np.sin(boxes[:, 6])
+        local = np.stack([c * rel[..., 0] + s * rel[..., 1], -s * rel[..., 0] + c * rel[..., 1], rel[..., 2]], -1)
+        outside = np.maximum(np.abs(local) - boxes[None, :, 3:6], 0.0)
+        box_d = np.linalg.norm(outside, axis=-1)
+    cyl = prims.cylinders
+    if len(cyl):
+        radial = np.hypot(pts[:, None, 0] - cyl[None, :, 0], pts[:, None, 1] - cyl[None, :, 1]) - cyl[None, :, 3]
+        vertical = np.abs(pts[:, None, 2] - cyl[None, :, 2]) - cyl[None, :, 4]
+        cyl_d = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
+    return box_d, cyl_d

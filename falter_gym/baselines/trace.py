@@ -1,0 +1,88 @@
+"""Per-step traces of the expert's decisions in one episode, for diagnosing a failure (``falter trace``).
+
+Each step records what the planner chose (``PlanResult.mode`` and ``extra``: why it braked, the tube
+clearance, the height band), the memory's band and margin, and the first vertices of its map path, moved
+from the odometry frame to the world frame (the known floor map fixes the offset). The end names the
+primitives nearest the final position (what a collision touched).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from falter_gym.baselines.expert import FalterExpert
+from falter_gym.envs.primitives import Primitives, primitive_distances
+
+
+@dataclass(frozen=True)
+class TraceStep:
+    """One step: the world pose after it (position [m], yaw [deg]) and the expert's decision before it."""
+
+    step: int
+    position: tuple[float, float, float]
+    yaw_deg: float
+    mode: str
+    action: tuple[float, ...]
+    band: int
+    margin: float
+    extra: dict[str, Any] = field(default_factory=dict)
+    path: tuple[tuple[float, float], ...] = ()
+    """The first vertices of the map path in the world frame [m] (empty without a path or floor map)."""
+
+    def line(self) -> str:
+        """The step as one line of text."""
+        extra = {k: round(v, 2) if isinstance(v, float) else v for k, v in self.extra.items()}
+        path = " ".join(f"({x:.2f},{y:.2f})" for x, y in self.path)
+        x, y, z = self.position
+        action = " ".join(f"{a:+.2f}" for a in self.action)
+        return (
+            f"{self.step:4d} pos=({x:6.2f},{y:6.2f},{z:4.2f}) yaw={self.yaw_deg:5.0f} {self.mode:9s} "
+            f"a=[{action}] band={self.band} margin={self.margin:.2f} {extra}" + (f" path={path}" if path else "")
+        )
+
+
+def trace_episode(
+    env: Any, expert: FalterExpert, seed: int, path_vertices: int = 4
+) -> tuple[list[TraceStep], dict[str, Any]]:
+    """Fly one episode of ``env`` (a single falter_gym env) from ``reset(seed=seed)`` with ``expert``, as its
+    ``predict`` does; returns every step's :class:`TraceStep` and the last ``info``."""
+    obs, info = env.reset(seed=seed)
+    memory = expert.new_memory(0)
+    steps: list[TraceStep] = []
+    done = False
+    while not done:
+        result = expert.plan(obs["depth"], obs["state"], memory)
+        obs, _, terminated, truncated, info = env.step(result.action)
+        done = terminated or truncated
+        path: tuple[tuple[float, float], ...] = ()
+        if result.path is not None and memory.known_map is not None and memory.goal_odom is not None:
+            offset = memory.known_map.goal_xy - memory.goal_odom
+            path = tuple((float(q[0] + offset[0]), float(q[1] + offset[1])) for q in result.path[:path_vertices])
+        pos = np.asarray(info["position"], float)
+        steps.append(
+            TraceStep(
+                len(steps),
+                (float(pos[0]), float(pos[1]), float(pos[2])),
+                math.degrees(float(info["yaw"])),
+                result.mode,
+                tuple(float(a) for a in result.action),
+                memory.band,
+                memory.margin,
+                dict(result.extra),
+                path,
+            )
+        )
+    return steps, info
+
+
+def nearest_primitives(prims: Primitives, position: np.ndarray, count: int = 3) -> list[tuple[float, str, int]]:
+    """The ``count`` primitives of ``prims`` (:class:`falter_gym.envs.primitives.Primitives`) nearest to the
+    point ``position`` [m]: (surface distance [m], kind, obstacle id; walls and floor have id -1)."""
+    box_d, cyl_d = primitive_distances(np.asarray(position, float)[None], prims)
+    rows = [(float(d), k.value, i) for d, k, i in zip(box_d[0], prims.box_kinds, prims.box_ids)]
+    rows += [(float(d), k.value, i) for d, k, i in zip(cyl_d[0], prims.cylinder_kinds, prims.cylinder_ids)]
+    return sorted(rows, key=lambda r: r[0])[:count]
