@@ -100,7 +100,7 @@ def surface_distance(points: np.ndarray, prims: Primitives, skip: Sequence[Kind]
     box_d, cyl_d = primitive_distances(points, prims)
     keep_box = np.array([k not in skip for k in prims.box_kinds], dtype=bool)
     keep_cyl = np.array([k not in skip for k in prims.cylinder_kinds], dtype=bool)
-    every = np.hstack([box_d[:, keep_box] if len(keep_box) else box_d, cyl_d[:, keep_cyl] if len(keep_cyl) else cyl_d])
+    every = np.hstack([box_d[:, keep_box], cyl_d[:, keep_cyl]])
     return every.min(axis=1) if every.shape[1] else np.full(len(box_d), np.inf)
 
 
