@@ -320,6 +320,13 @@ class ExpertMemory:
     route: Route | None = None
     """The copter's own route to the goal in the odometry frame (None: the env's route)."""
 
+    def world_offset(self) -> np.ndarray | None:
+        """``world - odometry`` ``(2,)`` [m] (the goal is fixed in both frames), once the first frame has
+        placed the goal in odometry; None before that or without the known floor map."""
+        if self.known_map is None or self.goal_odom is None:
+            return None
+        return self.known_map.goal_xy - self.goal_odom
+
 
 @dataclass(frozen=True)
 class Camera:
@@ -704,8 +711,8 @@ class FalterExpert:
             memory.goal_odom = rotate_z(goal_y[:2], heading)
             c = self.cfg
             memory.obstacles = ObstacleMap.empty(c.map_extent, c.map_resolution, c.band_centres, c.band_half)
-            if memory.known_map is not None:  # odometry = world - offset: the goal is fixed in both
-                offset = memory.known_map.goal_xy - memory.goal_odom
+            offset = memory.world_offset()
+            if memory.known_map is not None and offset is not None:
                 memory.obstacles.add_known(memory.known_map.walls - offset)
         else:
             memory.yaw = (

@@ -59,8 +59,8 @@ def trace_episode(
         obs, _, terminated, truncated, info = env.step(result.action)
         done = terminated or truncated
         path: tuple[tuple[float, float], ...] = ()
-        if result.path is not None and memory.known_map is not None and memory.goal_odom is not None:
-            offset = memory.known_map.goal_xy - memory.goal_odom
+        offset = memory.world_offset()
+        if result.path is not None and offset is not None:
             path = tuple((float(q[0] + offset[0]), float(q[1] + offset[1])) for q in result.path[:path_vertices])
         pos = np.asarray(info["position"], float)
         steps.append(
