@@ -183,6 +183,12 @@ class ImitateConfig:
     beta0: float = param(0.5, "probability of the expert acting in DAgger round 1", low=0.0, high=1.0)
     beta_decay: float = param(0.5, "beta of round r is beta0 * beta_decay^(r-1)", low=0.0, high=1.0)
     epochs: int = param(10, "passes over the aggregated dataset after each round", low=1)
+    round_epochs: int | None = param(
+        None,
+        "passes over the aggregate after each DAgger round but the last (which takes epochs); the model "
+        "carries over between rounds, so fewer passes cost less and still see old samples again; None: epochs",
+        low=1,
+    )
     batch_size: int = param(256, "minibatch size", low=2)
     learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
     ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)

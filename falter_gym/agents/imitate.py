@@ -203,9 +203,10 @@ def bc_fit(
     cfg: ImitateConfig,
     rng: np.random.Generator,
     validation: Dataset | None = None,
+    epochs: int | None = None,
 ) -> tuple[list[float], list[float]]:
     """Maximise the policy's log-likelihood of the expert actions (plus an entropy bonus, AdamW weight
-    decay) for ``cfg.epochs``; returns every epoch's mean loss and held-out action error. With
+    decay) for ``epochs`` (default ``cfg.epochs``); returns every epoch's mean loss and held-out action error. With
     ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
     error are kept (early stopping on the imitation's own validation worlds)."""
     policy = model.policy
@@ -213,7 +214,7 @@ def bc_fit(
     losses: list[float] = []
     errors: list[float] = []
     best = (float("inf"), copy.deepcopy(policy.state_dict()))
-    for _ in range(cfg.epochs):
+    for _ in range(cfg.epochs if epochs is None else epochs):
         policy.set_training_mode(True)
         order = rng.permutation(len(data))
         total, batches = 0.0, 0
@@ -343,7 +344,9 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
             "untrained_val_error": action_error(model, norm, validation) if validation is not None else None,
         }
     ]
+    train0 = time.perf_counter()
     losses, errors = bc_fit(model, norm, data, cfg, rng, validation)
+    train_time = time.perf_counter() - train0
     log[0].update(
         loss=losses,
         epoch_val_error=errors,
@@ -364,7 +367,10 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         learner.with_name(f"{learner.stem}_vecnormalize.pkl").unlink()
         data = Dataset.join([data, new])
         norm.obs_rms["state"].update(new.state.astype(np.float64))
-        losses, errors = bc_fit(model, norm, data, cfg, rng, validation)
+        last = r == rounds or cfg.round_epochs is None
+        train0 = time.perf_counter()
+        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, None if last else cfg.round_epochs)
+        train_time += time.perf_counter() - train0
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
              "epoch_val_error": errors,
@@ -380,7 +386,14 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     atomic_write_text(
         out / "train_summary.json",
         json.dumps(
-            {"algo": cfg.method, "timesteps": int(len(data)), "wall_time_s": wall, "workers": workers}, indent=2
+            {
+                "algo": cfg.method,
+                "timesteps": int(len(data)),
+                "wall_time_s": wall,
+                "workers": workers,
+                "train_time_s": train_time,
+            },
+            indent=2,
         ),
     )
     return out / "model.zip"
