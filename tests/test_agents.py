@@ -124,13 +124,17 @@ def test_bc_lowers_held_out_action_error_and_dagger_aggregates(tmp_path: Path) -
     assert data.depth.dtype == np.uint8 and data.depth.shape[1:] == (1, 48, 64) and len(data) > 50
     assert np.all(np.abs(data.action) <= 1.0)
 
-    # DAgger from the saved dataset: one round with the learner acting half of the time.
+    # DAgger from the saved dataset: two rounds, the learner acting half of the time in the first; one
+    # pass over the aggregate after round 1 (round_epochs), epochs passes after the last.
     dagger = imitate_cfg(tmp_path, name="dagger", method="dagger", dataset=str(path.with_name("dataset.npz")),
-                         rounds=1, episodes_per_round=1, epochs=2, beta0=0.5)  # fmt: skip
+                         rounds=2, episodes_per_round=1, epochs=2, round_epochs=1, beta0=0.5)  # fmt: skip
     dpath = imitate(dagger)
     dlog = json.loads(dpath.with_name("imitation_log.json").read_text())
-    assert [r["round"] for r in dlog] == [0, 1] and dlog[1]["beta"] == 0.5
-    assert dlog[1]["samples"] > dlog[0]["samples"] == len(data)
+    assert [r["round"] for r in dlog] == [0, 1, 2] and dlog[1]["beta"] == 0.5
+    assert dlog[2]["samples"] > dlog[1]["samples"] > dlog[0]["samples"] == len(data)
+    assert [len(r["loss"]) for r in dlog] == [2, 1, 2]
+    summary = json.loads(dpath.with_name("train_summary.json").read_text())
+    assert 0.0 < summary["train_time_s"] < summary["wall_time_s"]
 
     # PPO fine-tunes the imitation model: the weights are copied exactly.
     ft = train(train_cfg(tmp_path, name="ft", total_timesteps=64, checkpoint_freq=0, init_from=str(dpath),

@@ -40,6 +40,8 @@ class EnvSpec:
             raise ValueError(f"env.overrides must be a mapping of EnvConfig fields, got {self.overrides!r}")
 
 
+#: ``policy.cnn`` values: the extractor of each image key (falter_gym.agents.networks).
+CNN_KINDS = ("nature", "small")
 #: The smallest memory-map side NatureCNN accepts (8x8/4, 4x4/2, 3x3/1 convolutions) [px].
 MIN_MEMORY_MAP = 36
 
@@ -48,7 +50,13 @@ MIN_MEMORY_MAP = 36
 class PolicyNet:
     """The SB3 ``MultiInputPolicy``: NatureCNN on the uint8 depth image, an MLP on the state vector."""
 
-    features_dim: int = param(256, "NatureCNN output features", low=8, high=2048)
+    features_dim: int = param(256, "output features of each image's CNN", low=8, high=2048)
+    cnn: str = param(
+        "nature",
+        "the CNN of each image: nature (SB3's NatureCNN) or small (falter_gym.agents.networks.SmallImageCNN: "
+        "a finer grid of the small depth frame and memory map)",
+        choices=CNN_KINDS,
+    )
     net_arch: tuple[int, ...] = param((64, 64), "hidden layers of the policy and value heads", low=1)
     frame_stack: int = param(
         1,

@@ -28,6 +28,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, TrainConfig
 from falter_gym.agents.envs import make_vec_env
+from falter_gym.agents.networks import DictExtractor
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
 from falter_gym.config import ConfigError, atomic_write_text, save_yaml, to_dict
 
@@ -137,6 +138,9 @@ def build_model(cfg: TrainConfig, venv: VecEnv) -> BaseAlgorithm:
         "features_extractor_kwargs": {"cnn_output_dim": cfg.policy.features_dim},
         "net_arch": list(cfg.policy.net_arch),
     }
+    if cfg.policy.cnn != "nature":  # (NatureCNN models keep SB3's own CombinedExtractor)
+        policy_kwargs["features_extractor_class"] = DictExtractor
+        policy_kwargs["features_extractor_kwargs"]["cnn"] = cfg.policy.cnn
     common = {"policy": "MultiInputPolicy", "env": venv, "seed": cfg.seed, "device": cfg.device, "verbose": 0}
     params = to_dict(cfg.ppo if cfg.algo == "ppo" else cfg.off_policy)  # SB3's own argument names
     if cfg.algo == "ppo":
