@@ -317,3 +317,36 @@ def test_ensemble_acts_with_its_members_mean_and_sums_their_training(tmp_path: P
     with pytest.raises(ModelFileError, match="does not exist"):
         load_policy(f"ensemble:{paths[0]},{tmp_path / 'missing.zip'}", env)
     env.close()
+
+
+def test_small_cnn_keeps_a_finer_grid_and_its_models_save_load_and_predict(tmp_path: Path) -> None:
+    """policy.cnn=small: 5x7 cells on the 48x64 depth frame (NatureCNN: 2x4), 5x5 on a 48x48 map; the
+    model is SB3's with falter's extractor, reloads with identical actions, and a bad kind is named."""
+    import torch as th
+    from gymnasium import spaces
+
+    from falter_gym.agents.networks import DictExtractor, SmallImageCNN
+
+    depth = spaces.Box(0, 255, (1, 48, 64), np.uint8)
+    assert SmallImageCNN(depth, 8).cnn[:-1](th.zeros(1, 1, 48, 64)).shape == (1, 32, 5, 7)
+    assert SmallImageCNN(spaces.Box(0, 255, (3, 48, 48), np.uint8), 8).cnn[:-1](th.zeros(1, 3, 48, 48)).shape[2:] == (
+        5,
+        5,
+    )
+    both = spaces.Dict({"depth": depth, "state": spaces.Box(-1, 1, (5,), np.float32)})
+    assert DictExtractor(both, cnn_output_dim=12).features_dim == 12 + 5
+    with pytest.raises(ValueError, match="policy.cnn 'resnet': allowed values: nature, small"):
+        DictExtractor(both, cnn="resnet")
+    with pytest.raises(ConfigError, match="cnn"):
+        train_cfg(tmp_path, policy={**SMALL_NET, "cnn": "resnet"})
+
+    path = train(train_cfg(tmp_path, name="small", total_timesteps=64, checkpoint_freq=0,
+                           policy={**SMALL_NET, "cnn": "small"}, ppo={"n_steps": 32, "batch_size": 32}))  # fmt: skip
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    policy = SB3Policy.load(path, env)
+    extractor = policy.model.policy.features_extractor
+    assert isinstance(extractor, DictExtractor) and isinstance(extractor.extractors["depth"], SmallImageCNN)
+    obs, _ = env.reset(seed=1_000_000)
+    again = SB3Policy.load(path, env)
+    np.testing.assert_array_equal(policy.predict(obs)[0], again.predict(obs)[0])
+    env.close()
