@@ -48,7 +48,8 @@ MIN_MEMORY_MAP = 36
 
 @dataclass(frozen=True)
 class PolicyNet:
-    """The SB3 ``MultiInputPolicy``: NatureCNN on the uint8 depth image, an MLP on the state vector."""
+    """The SB3 ``MultiInputPolicy``: a CNN on each uint8 image (NatureCNN unless ``cnn``), the state vector
+    flattened beside them, MLP heads."""
 
     features_dim: int = param(256, "output features of each image's CNN", low=8, high=2048)
     cnn: str = param(

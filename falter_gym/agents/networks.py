@@ -3,7 +3,8 @@
 SB3's ``MultiInputPolicy`` reads every image with NatureCNN (8x8/4, 4x4/2, 3x3/1 convolutions, made for
 84x84 Atari frames): on a 48x64 frame its last grid is 2x4 cells, each ~25 px (1.3 m at 3 m depth) wide,
 and on the 48x48 memory map (0.1 m a pixel) 2x2 cells of 2.4 m. :class:`SmallImageCNN` keeps a finer grid
-at about the same cost (4x4/2, 3x3/2, 3x3/2: 5x7 cells on the depth frame, 5x5 on the map), and
+(4x4/2, 3x3/2, 3x3/2: 5x7 cells on the depth frame, 5x5 on the map) for about 1.2x NatureCNN's fitting time
+per sample (session 14's memory-map DAgger runs: 3200 against 3800 sample passes a second), and
 :class:`DictExtractor` is SB3's ``CombinedExtractor`` with a choice of the two (``policy.cnn``).
 """
 
