@@ -367,9 +367,8 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         learner.with_name(f"{learner.stem}_vecnormalize.pkl").unlink()
         data = Dataset.join([data, new])
         norm.obs_rms["state"].update(new.state.astype(np.float64))
-        last = r == rounds or cfg.round_epochs is None
         train0 = time.perf_counter()
-        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, None if last else cfg.round_epochs)
+        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, cfg.round_epochs if r < rounds else None)
         train_time += time.perf_counter() - train0
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
