@@ -49,7 +49,9 @@ def test_compare_config_points_at_shipped_files(name: str) -> None:
         assert (ROOT / run / "imitation_log.json").is_file(), run
 
 
-@pytest.mark.parametrize(("marker", "report"), [("results", "full"), ("results-session11", "session11"), ("results-session15", "session15")])
+@pytest.mark.parametrize(
+    ("marker", "report"), [("results", "full"), ("results-session11", "session11"), ("results-session15", "session15")]
+)
 def test_readme_results_table_is_the_committed_compare_output(marker: str, report: str) -> None:
     """Each generated block of the README is ``falter compare REPORT``'s ``results.md``, verbatim."""
     readme = (ROOT / "README.md").read_text()

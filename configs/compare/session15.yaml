@@ -1,5 +1,5 @@
 # Session 15: the one-pass-a-round memory-map DAgger (dagger_long, policy.memory_map=48, round_epochs=1:
-# 38-40 min of training on a 2-core AMD EPYC, inside the 60-min budget where the full recipe would take
+# 38-45 min of training on a 2-core AMD EPYC, inside the 60-min budget where the full recipe would take
 # ~78 min there), three training seeds, beside the expert (the current default preset), on the same 100
 # held-out Rooms-v0 episodes as configs/compare/session11.yaml. The runs are not shipped (no better than
 # the shipped ones): train them first (README, "Session 15"), then `falter compare session15`; the
