@@ -327,12 +327,12 @@ def test_small_cnn_keeps_a_finer_grid_and_its_models_save_load_and_predict(tmp_p
 
     from falter_gym.agents.networks import DictExtractor, SmallImageCNN
 
+    def grid(space: spaces.Box) -> tuple[int, ...]:  # the last convolution's output (before flattening)
+        return tuple(SmallImageCNN(space, 8).cnn[:-1](th.zeros(1, *space.shape)).shape)
+
     depth = spaces.Box(0, 255, (1, 48, 64), np.uint8)
-    assert SmallImageCNN(depth, 8).cnn[:-1](th.zeros(1, 1, 48, 64)).shape == (1, 32, 5, 7)
-    assert SmallImageCNN(spaces.Box(0, 255, (3, 48, 48), np.uint8), 8).cnn[:-1](th.zeros(1, 3, 48, 48)).shape[2:] == (
-        5,
-        5,
-    )
+    assert grid(depth) == (1, 32, 5, 7)
+    assert grid(spaces.Box(0, 255, (3, 48, 48), np.uint8))[2:] == (5, 5)
     both = spaces.Dict({"depth": depth, "state": spaces.Box(-1, 1, (5,), np.float32)})
     assert DictExtractor(both, cnn_output_dim=12).features_dim == 12 + 5
     with pytest.raises(ValueError, match="policy.cnn 'resnet': allowed values: nature, small"):
