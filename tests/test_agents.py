@@ -350,3 +350,21 @@ def test_small_cnn_keeps_a_finer_grid_and_its_models_save_load_and_predict(tmp_p
     again = SB3Policy.load(path, env)
     np.testing.assert_array_equal(policy.predict(obs)[0], again.predict(obs)[0])
     env.close()
+
+
+def test_channels_last_fitting_matches_the_contiguous_one_and_saves_contiguous_weights(tmp_path: Path) -> None:
+    """BC with the conv weights channels-last (the default) follows the contiguous fit's losses to float
+    rounding on the same data and seed, repeats exactly, and saves its weights contiguous again."""
+    import torch
+
+    first = imitate(imitate_cfg(tmp_path, name="cl", epochs=3))
+    dataset = str(first.with_name("dataset.npz"))
+    flat = imitate(imitate_cfg(tmp_path, name="contiguous", epochs=3, dataset=dataset, channels_last=False))
+    again = imitate(imitate_cfg(tmp_path, name="cl2", epochs=3, dataset=dataset))
+    losses = [json.loads(p.with_name("imitation_log.json").read_text())[0]["loss"] for p in (first, flat, again)]
+    assert losses[0] == losses[2]  # deterministic
+    np.testing.assert_allclose(losses[0], losses[1], rtol=1e-4)
+    with zipfile.ZipFile(first) as zf, zf.open("policy.pth") as fh:  # the weights as saved
+        weights = torch.load(fh, map_location="cpu", weights_only=True)
+    convs = [w for w in weights.values() if w.ndim == 4]
+    assert convs and all(w.is_contiguous() for w in convs)

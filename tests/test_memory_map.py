@@ -13,7 +13,7 @@ import pytest
 
 from falter_gym.agents import evaluation
 from falter_gym.agents.config import EnvSpec
-from falter_gym.agents.imitate import Dataset, imitate
+from falter_gym.agents.imitate import Dataset, collect, imitate
 from falter_gym.agents.memory import FREE, MAP_KEY, OCCUPIED, UNSEEN, MemoryMapper, behind_cells, egocentric_image
 from falter_gym.agents.policies import PolicyCarry, SB3Policy
 from falter_gym.agents.train import train
@@ -115,3 +115,36 @@ def test_memory_map_imitation_trains_loads_and_keeps_its_memory(tmp_path: Path) 
     env.close()
     with pytest.raises(ValueError, match="memory_map"):
         imitate_cfg(tmp_path, name="bad", policy={**SMALL_NET, "memory_map": 20})
+
+
+def test_dagger_collection_shows_the_learner_every_frame_with_the_datasets_image(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """In a DAgger round (beta 0.5) the learner is asked on every step, also those the expert flies, with
+    the memory image the dataset records at that step; and its actions there are those it takes when it
+    renders the image itself from every frame (SB3Policy's own mapper), as in evaluation."""
+    path = imitate(imitate_cfg(tmp_path, name="bcmap2", epochs=2, policy={**SMALL_NET, "memory_map": SIZE}))
+    seen: list[tuple[dict, np.ndarray]] = []
+    predict = SB3Policy.predict
+
+    def recording(self: SB3Policy, observation: dict, *args: object, **kwargs: object) -> tuple:
+        action, carry = predict(self, observation, *args, **kwargs)
+        seen.append(({k: np.array(v) for k, v in observation.items()}, np.array(action)))
+        return action, carry
+
+    monkeypatch.setattr(SB3Policy, "predict", recording)
+    data, stats = collect(EnvSpec(**HALL_ENV), "default", str(path), 0.5, 40, 0, SIZE, [7])
+    monkeypatch.undo()
+    assert len(seen) == len(data) == stats[0]["steps"] == 40
+    assert all(np.array_equal(obs[MAP_KEY], image) for (obs, _), image in zip(seen, data.map))
+    assert all(np.array_equal(obs["depth"], depth) for (obs, _), depth in zip(seen, data.depth))
+    # The same learner without the collection's image renders its own from the same frames: same actions.
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    own, carry = SB3Policy.load(path, env), None
+    env.reset(seed=7)  # the mapper reads the episode's known floor map from the env
+    for i, (obs, action) in enumerate(seen):
+        plain = {k: v for k, v in obs.items() if k != MAP_KEY}
+        mine, carry = own.predict(plain, carry, np.array([i == 0]))
+        np.testing.assert_array_equal(mine, action)
+    assert carry.memories is not None and len(carry.memories) == 1
+    env.close()

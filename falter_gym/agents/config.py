@@ -209,6 +209,11 @@ class ImitateConfig:
     max_episode_steps: int = param(450, "cap on the steps of one collected (and validation) episode", low=1)
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
+    channels_last: bool = param(
+        True,
+        "fit with the conv weights in channels-last memory layout (oneDNN's faster convolution backward on "
+        "CPU: benchmarks/imitation_speed.py); the saved model is laid out as ever",
+    )
 
 
 @dataclass(frozen=True)

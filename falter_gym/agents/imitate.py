@@ -116,8 +116,9 @@ def collect(
     seeds: list[int],
 ) -> tuple[Dataset, list[dict[str, float]]]:
     """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
-    (``learner_path``, an SB3 zip); every observation is labelled with the expert's action. With
-    ``memory_map`` > 0 the memory image of that side [px] is recorded with every step."""
+    (``learner_path``, an SB3 zip, fed every observation so that its recurrent state spans the episode);
+    every observation is labelled with the expert's action. With ``memory_map`` > 0 the memory image of
+    that side [px] is recorded with every step (and given to the learner, which reads the same one)."""
     from falter_gym.baselines import FalterExpert
 
     torch.set_num_threads(1)
@@ -137,12 +138,18 @@ def collect(
             while not done and steps < max_steps:
                 label, memory = expert.predict(obs, memory, start)
                 label = np.clip(np.asarray(label, np.float32), -1.0, 1.0)
+                seen = obs
                 if mapper is not None:
                     image, maps = mapper.push(obs["depth"][None], obs["state"][None], start, maps)
                     images.append(image[0])
+                    seen = {**obs, MAP_KEY: image[0]}  # the learner reads the same image, rendered once
                 act = label
-                if learner is not None and rng.random() >= beta:
-                    act, lstate = learner.predict(obs, lstate, start, deterministic=True)
+                if learner is not None:
+                    # The learner sees every frame, also those the expert flies, so that its frame stack
+                    # and memory hold the whole episode, as when it flies alone.
+                    learned, lstate = learner.predict(seen, lstate, start, deterministic=True)
+                    if rng.random() >= beta:
+                        act = learned
                 start = np.array([False])
                 depth.append(obs["depth"])
                 state.append(obs["state"])
@@ -210,6 +217,8 @@ def bc_fit(
     ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
     error are kept (early stopping on the imitation's own validation worlds)."""
     policy = model.policy
+    # Channels-last conv weights while fitting (before the optimizer: its moments take their layout).
+    policy.to(memory_format=torch.channels_last if cfg.channels_last else torch.contiguous_format)
     optimizer = torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
     losses: list[float] = []
     errors: list[float] = []
@@ -222,7 +231,8 @@ def bc_fit(
             idx = order[start : start + cfg.batch_size]
             obs = _obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
             actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
-            _, log_prob, entropy = policy.evaluate_actions(obs, actions)
+            dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
+            log_prob, entropy = dist.log_prob(actions), dist.entropy()
             loss = -log_prob.mean() - cfg.ent_weight * (entropy.mean() if entropy is not None else 0.0)
             optimizer.zero_grad()
             loss.backward()
@@ -237,6 +247,7 @@ def bc_fit(
                 best = (errors[-1], copy.deepcopy(policy.state_dict()))
     if errors and cfg.select_best_epoch:
         policy.load_state_dict(best[1])
+    policy.to(memory_format=torch.contiguous_format)
     policy.set_training_mode(False)
     return losses, errors
 

@@ -130,7 +130,8 @@ class PolicyCarry:
 class SB3Policy:
     """An SB3 model plus the ``VecNormalize`` statistics of its ``state`` key, applied before ``predict``;
     with ``frame_stack`` > 1 it stacks observations, with a ``mapper`` it adds the memory image
-    (:mod:`falter_gym.agents.memory`), both kept in the recurrent state (:class:`PolicyCarry`); with
+    (:mod:`falter_gym.agents.memory`), both kept in the recurrent state (:class:`PolicyCarry`), unless the
+    observation holds the image already (under ``map``: then that one, and no memory of its own); with
     ``action_bins`` it maps the model's bins to the env's continuous set-points
     (:mod:`falter_gym.agents.discrete`)."""
 
@@ -216,7 +217,9 @@ class SB3Policy:
                 carry.stack = FrameStack(self.frame_stack, len(vec), depth.shape[1:], vec.shape[1])
             start = np.ones(len(vec), bool)
         model_obs = carry.stack.push(depth, vec, start) if carry.stack is not None else {"depth": depth, "state": vec}
-        if self.mapper is not None:  # the memory is built from the raw (unnormalised) observation
+        if self.mapper is not None and MAP_KEY in observation:  # rendered by the caller (imitation's collection)
+            model_obs[MAP_KEY] = np.asarray(observation[MAP_KEY])[None] if single else np.asarray(observation[MAP_KEY])
+        elif self.mapper is not None:  # the memory is built from the raw (unnormalised) observation
             raw = np.asarray(observation["state"])
             raw_depth = np.asarray(observation["depth"])
             if single:
