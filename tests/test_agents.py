@@ -260,6 +260,8 @@ def test_compare_writes_consistent_report(tmp_path: Path) -> None:
     assert table.count("\n| ") == 4 and "| expert | 1.00 [1.00, 1.00]" in table
     q = report["policies"]["random"]["over_training_seeds"]
     assert q["runs"] == 2 and q["collision"]["iqm"] == 1.0 and "IQM SPL" in table
+    assert q["collision"]["per_seed"] == [1.0, 1.0] and q["success"]["per_seed"] == [0.0, 0.0]
+    assert "| random | 2 | 0.00 [0.00, 0.00] | 0.00 [0.00, 0.00] | 1.00 [1.00, 1.00] | 0.00, 0.00 |" in table
     assert (out / "bars.png").stat().st_size > 0 and (out / "trajectories.png").is_file()
     assert not list(out.glob(".*tmp*"))
 

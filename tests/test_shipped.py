@@ -49,8 +49,27 @@ def test_compare_config_points_at_shipped_files(name: str) -> None:
         assert (ROOT / run / "imitation_log.json").is_file(), run
 
 
+@pytest.mark.parametrize("path", sorted((ROOT / "configs" / "compare").glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_compare_config_loads_and_names_policy_specs(path: Path) -> None:
+    """Every shipped compare config (also those naming unshipped runs/) still validates against
+    CompareConfig, names its policies once each and gives each a policy spec that load_policy takes."""
+    cfg = load_run_config(CompareConfig, str(path), "compare")
+    names = [entry.name for entry in cfg.policies]
+    assert names and len(set(names)) == len(names)
+    for entry in cfg.policies:
+        for spec in (entry.policy, *entry.other_seeds):
+            paths = ensemble_paths(spec) if spec.startswith(ENSEMBLE_PREFIX) else [spec]
+            assert spec in ("expert", "random") or spec.startswith("expert:") or all(q.endswith(".zip") for q in paths)
+
+
 @pytest.mark.parametrize(
-    ("marker", "report"), [("results", "full"), ("results-session11", "session11"), ("results-session15", "session15")]
+    ("marker", "report"),
+    [
+        ("results", "full"),
+        ("results-session11", "session11"),
+        ("results-session15", "session15"),
+        ("results-session16", "session16"),
+    ],
 )
 def test_readme_results_table_is_the_committed_compare_output(marker: str, report: str) -> None:
     """Each generated block of the README is ``falter compare REPORT``'s ``results.md``, verbatim."""

@@ -94,13 +94,18 @@ def markdown_table(report: dict[str, Any]) -> str:
         lines.append("| " + " | ".join([name] + [_fmt(s[m]) for m in TABLE_COLUMNS] + [wall]) + " |")
     seeded = {n: e["over_training_seeds"] for n, e in report["policies"].items() if "over_training_seeds" in e}
     if seeded:
-        lines += ["", "| policy | training seeds | IQM success | IQM SPL | IQM collision |", "|---|---|---|---|---|"]
+        lines += [
+            "",
+            "| policy | training seeds | IQM success | IQM SPL | IQM collision | success per seed |",
+            "|---|---|---|---|---|---|",
+        ]
         for name, q in seeded.items():
             cells = [
                 f"{q[m]['iqm']:.2f} [{q[m]['ci_low']:.2f}, {q[m]['ci_high']:.2f}]"
                 for m in ("success", "spl", "collision")
             ]
-            lines.append(f"| {name} | {q['runs']} | " + " | ".join(cells) + " |")
+            per_seed = ", ".join(f"{x:.2f}" for x in q["success"].get("per_seed", [])) or "–"
+            lines.append(f"| {name} | {q['runs']} | " + " | ".join(cells) + f" | {per_seed} |")
     n = report["episodes"]
     lines.append("")
     lines.append(
@@ -229,12 +234,13 @@ def plot_learning_curves(runs: list[str], path: Path) -> bool:
 
 
 def seed_iqm(runs: list[list[EpisodeResult]], samples: int, seed: int) -> dict[str, Any]:
-    """IQM and stratified-bootstrap 95 % CI over (training seed x episode) scores of the rate metrics."""
+    """IQM and stratified-bootstrap 95 % CI over (training seed x episode) scores of the rate metrics,
+    and each training seed's own mean (``per_seed``, in the order of ``runs``)."""
     out: dict[str, Any] = {"runs": len(runs)}
     for m in ("success", "spl", "soft_spl", "collision"):
         scores = np.array([[r.metric(m) for r in run] for run in runs])
         value, lo, hi = iqm_ci(scores, samples=samples, seed=seed)
-        out[m] = {"iqm": value, "ci_low": lo, "ci_high": hi}
+        out[m] = {"iqm": value, "ci_low": lo, "ci_high": hi, "per_seed": [float(x) for x in scores.mean(axis=1)]}
     return out
 
 
