@@ -53,12 +53,13 @@ def fit_rate(cfg: ImitateConfig, norm: VecNormalize, data: Dataset, channels_las
     return len(data) / (time.perf_counter() - t0)
 
 
-def random_dataset(space: gym.spaces.Dict, n: int, rng: np.random.Generator) -> Dataset:
-    """``n`` samples of random images, states and actions in the shapes of ``space`` (with its map)."""
+def random_dataset(space: gym.spaces.Dict, actions: gym.spaces.Box, n: int, rng: np.random.Generator) -> Dataset:
+    """``n`` samples of random images, states and actions in the shapes of ``space`` (with its map) and
+    ``actions``."""
     return Dataset(
         depth=rng.integers(0, 256, (n, *space["depth"].shape), dtype=np.uint8),
         state=rng.normal(size=(n, *space["state"].shape)).astype(np.float32),
-        action=rng.uniform(-1, 1, (n, 4)).astype(np.float32),
+        action=rng.uniform(-1, 1, (n, *actions.shape)).astype(np.float32),
         episode=np.zeros(n, np.int64),
         map=rng.integers(0, 256, (n, *space[MAP_KEY].shape), dtype=np.uint8),
     )
@@ -80,7 +81,8 @@ def collect_ms(cfg: ImitateConfig, seeds: list[int], own_map: bool) -> float:
     """Milliseconds per labelled step of a beta-0.25 DAgger round on ``seeds`` (one process)."""
     with learner_renders_its_own() if own_map else contextlib.nullcontext():
         t0 = time.perf_counter()
-        data, _ = collect(cfg.env, cfg.expert, str(LEARNER), 0.25, cfg.max_episode_steps, 0, 48, seeds)
+        size = cfg.policy.memory_map  # the shipped learner's (48)
+        data, _ = collect(cfg.env, cfg.expert, str(LEARNER), 0.25, cfg.max_episode_steps, 0, size, seeds)
         return (time.perf_counter() - t0) / len(data) * 1e3
 
 
@@ -95,8 +97,9 @@ def main() -> None:
 
     norm = VecNormalize(DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], training=False)
     space = with_map(norm.observation_space, cfg.policy.memory_map)
-    data = random_dataset(space, args.batches * cfg.batch_size, np.random.default_rng(0))
-    fit_rate(cfg, norm, random_dataset(space, cfg.batch_size, np.random.default_rng(1)), True)  # warm-up
+    data = random_dataset(space, norm.action_space, args.batches * cfg.batch_size, np.random.default_rng(0))
+    warm = random_dataset(space, norm.action_space, cfg.batch_size, np.random.default_rng(1))
+    fit_rate(cfg, norm, warm, True)  # warm-up
     rates: dict[bool, list[float]] = {True: [], False: []}
     for r in range(args.repeats):
         for layout in (True, False) if r % 2 == 0 else (False, True):
