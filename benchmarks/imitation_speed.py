@@ -1,12 +1,13 @@
 """Imitation speed (issue 4): where a memory-map DAgger run's time goes, each change against its baseline
 measured in the same run.
 
-* **Fitting**: BC passes (``falter_gym.agents.imitate.bc_fit``) of the memory-map policy of
+* **Fitting**: BC minibatch steps (``falter_gym.agents.imitate.bc_step``) of the memory-map policy of
   ``configs/agents/dagger_long.yaml`` (``policy.memory_map=48``: NatureCNN on the 64x48 depth image and
-  on the 3x48x48 memory image, batch 256, ``torch_threads`` 2) over a dataset of random samples (the
-  speed does not depend on the values), with the conv weights in channels-last layout (the default,
-  ``channels_last: true``) and in the contiguous layout, timed alternately ``--repeats`` times:
-  samples per second and the ratio.
+  on the 3x48x48 memory image, batch 256, ``torch_threads`` 2) on random samples (the speed does not
+  depend on the values), one model with its conv weights in channels-last layout (the default,
+  ``channels_last: true``), one contiguous, stepped on the same minibatches alternately, batch by batch
+  (a busy host's slow phases shift single passes by ~30 % here and hardly move the ratio): samples per
+  second of each and the median over batches of the per-batch time ratio.
 * **Collection**: one DAgger round's episodes (``imitate.collect``, beta 0.25, the shipped
   ``models/dagger_long_map`` as the learner, the expert labelling every step): per labelled step, with
   the memory image rendered once for the dataset and the learner (the default) and with the learner
@@ -21,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import statistics
 import time
 from collections.abc import Iterator
@@ -35,7 +35,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, load_run_config
 from falter_gym.agents.envs import make_env
-from falter_gym.agents.imitate import Dataset, _SpacesOnly, bc_fit, collect, train_config_of
+from falter_gym.agents.imitate import Dataset, _obs_tensors, _SpacesOnly, bc_step, collect, train_config_of
 from falter_gym.agents.memory import MAP_KEY, with_map
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.agents.train import build_model
@@ -43,14 +43,30 @@ from falter_gym.agents.train import build_model
 LEARNER = Path(__file__).resolve().parents[1] / "models" / "dagger_long_map" / "model.zip"
 
 
-def fit_rate(cfg: ImitateConfig, norm: VecNormalize, data: Dataset, channels_last: bool) -> float:
-    """Samples per second of one BC pass over ``data`` with the given weight layout (a fresh model)."""
+def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[bool, list[float]]:
+    """Seconds per minibatch step over ``data`` of two fresh models with the same weights, one with
+    channels-last conv weights (key True), one contiguous (False), stepped alternately, batch by batch."""
     space = with_map(norm.observation_space, cfg.policy.memory_map)
-    model = build_model(train_config_of(cfg), _SpacesOnly(norm, space, norm.action_space))
-    run = dataclasses.replace(cfg, channels_last=channels_last, select_best_epoch=False)
-    t0 = time.perf_counter()
-    bc_fit(model, None, data, run, np.random.default_rng(0), epochs=1)
-    return len(data) / (time.perf_counter() - t0)
+    models = {}
+    for layout in (True, False):
+        torch.manual_seed(cfg.seed)
+        policy = build_model(train_config_of(cfg), _SpacesOnly(norm, space, norm.action_space)).policy
+        policy.to(memory_format=torch.channels_last if layout else torch.contiguous_format)
+        policy.set_training_mode(True)
+        optimizer = torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+        models[layout] = (policy, optimizer)
+    times: dict[bool, list[float]] = {True: [], False: []}
+    order = np.random.default_rng(0).permutation(len(data))
+    for i, start in enumerate(range(0, len(order), cfg.batch_size)):
+        idx = order[start : start + cfg.batch_size]
+        obs = _obs_tensors(data, idx, None, torch.device("cpu"))
+        actions = torch.as_tensor(data.action[idx])
+        for layout in (True, False) if i % 2 == 0 else (False, True):
+            policy, optimizer = models[layout]
+            t0 = time.perf_counter()
+            bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
+            times[layout].append(time.perf_counter() - t0)
+    return times
 
 
 def random_dataset(space: gym.spaces.Dict, actions: gym.spaces.Box, n: int, rng: np.random.Generator) -> Dataset:
@@ -88,7 +104,7 @@ def collect_ms(cfg: ImitateConfig, seeds: list[int], own_map: bool) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=3, help="collection timings of each kind, alternately")
     parser.add_argument("--batches", type=int, default=40, help="minibatches of 256 per fitting pass")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per collection timing")
     args = parser.parse_args()
@@ -98,22 +114,18 @@ def main() -> None:
     norm = VecNormalize(DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], training=False)
     space = with_map(norm.observation_space, cfg.policy.memory_map)
     data = random_dataset(space, norm.action_space, args.batches * cfg.batch_size, np.random.default_rng(0))
-    warm = random_dataset(space, norm.action_space, cfg.batch_size, np.random.default_rng(1))
-    fit_rate(cfg, norm, warm, True)  # warm-up
-    rates: dict[bool, list[float]] = {True: [], False: []}
-    for r in range(args.repeats):
-        for layout in (True, False) if r % 2 == 0 else (False, True):
-            rates[layout].append(fit_rate(cfg, norm, data, layout))
+    fit_times(cfg, norm, random_dataset(space, norm.action_space, 2 * cfg.batch_size, np.random.default_rng(1)))
+    times_fit = fit_times(cfg, norm, data)  # after a warm-up of two batches each
     norm.close()
-    cl, cont = statistics.median(rates[True]), statistics.median(rates[False])
-    print(f"fitting, {len(data)} samples a pass, {args.repeats} passes each, torch_threads {cfg.torch_threads}")
+    n = cfg.batch_size
+    ratios = [b / a for a, b in zip(times_fit[True], times_fit[False])]
+    print(f"fitting, {args.batches} minibatches of {n}, alternately per batch, torch_threads {cfg.torch_threads}")
+    for layout, label in ((True, "channels-last weights (default)"), (False, "contiguous weights")):
+        print(f"  {label:32s} {n / statistics.median(times_fit[layout]):7.0f} samples/s  (median batch)")
+    q = np.percentile(ratios, [25, 75])
     print(
-        f"  channels-last weights (default)  {cl:7.0f} samples/s  (runs {', '.join(f'{x:.0f}' for x in rates[True])})"
+        f"  contiguous / channels-last time per batch: median {statistics.median(ratios):.2f}x (IQR {q[0]:.2f}-{q[1]:.2f})"
     )
-    print(
-        f"  contiguous weights               {cont:7.0f} samples/s  (runs {', '.join(f'{x:.0f}' for x in rates[False])})"
-    )
-    print(f"  channels-last / contiguous = {cl / cont:.2f}x the samples per second")
 
     torch.set_num_threads(1)  # as collect() runs in each worker
     seeds = list(range(SPLIT_FIRST_SEED["train"] + 10_000, SPLIT_FIRST_SEED["train"] + 10_000 + args.episodes))

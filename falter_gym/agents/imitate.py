@@ -203,6 +203,21 @@ def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, devi
     return out
 
 
+def bc_step(
+    policy: Any, optimizer: torch.optim.Optimizer, obs: dict, actions: torch.Tensor, ent_weight: float
+) -> float:
+    """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
+    expert's ``actions`` minus ``ent_weight`` x entropy, gradients clipped to norm 1. Returns the loss."""
+    dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
+    log_prob, entropy = dist.log_prob(actions), dist.entropy()
+    loss = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
+    optimizer.zero_grad()
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+    optimizer.step()
+    return float(loss.detach())
+
+
 def bc_fit(
     model: BaseAlgorithm,
     norm: VecNormalize | None,
@@ -231,14 +246,7 @@ def bc_fit(
             idx = order[start : start + cfg.batch_size]
             obs = _obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
             actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
-            dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
-            log_prob, entropy = dist.log_prob(actions), dist.entropy()
-            loss = -log_prob.mean() - cfg.ent_weight * (entropy.mean() if entropy is not None else 0.0)
-            optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
-            optimizer.step()
-            total += float(loss.detach())
+            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
             batches += 1
         losses.append(total / max(batches, 1))
         if validation is not None and len(validation):
