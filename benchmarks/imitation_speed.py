@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import statistics
 import time
 from collections.abc import Iterator
@@ -35,7 +36,15 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, load_run_config
 from falter_gym.agents.envs import make_env
-from falter_gym.agents.imitate import Dataset, _obs_tensors, _SpacesOnly, bc_step, collect, train_config_of
+from falter_gym.agents.imitate import (
+    Dataset,
+    _obs_tensors,
+    _SpacesOnly,
+    bc_step,
+    collect,
+    fit_optimizer,
+    train_config_of,
+)
 from falter_gym.agents.memory import MAP_KEY, with_map
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.agents.train import build_model
@@ -51,9 +60,8 @@ def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[boo
     for layout in (True, False):
         torch.manual_seed(cfg.seed)
         policy = build_model(train_config_of(cfg), _SpacesOnly(norm, space, norm.action_space)).policy
-        policy.to(memory_format=torch.channels_last if layout else torch.contiguous_format)
+        optimizer = fit_optimizer(policy, dataclasses.replace(cfg, channels_last=layout))
         policy.set_training_mode(True)
-        optimizer = torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
         models[layout] = (policy, optimizer)
     times: dict[bool, list[float]] = {True: [], False: []}
     order = np.random.default_rng(0).permutation(len(data))
@@ -105,7 +113,7 @@ def collect_ms(cfg: ImitateConfig, seeds: list[int], own_map: bool) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="collection timings of each kind, alternately")
-    parser.add_argument("--batches", type=int, default=40, help="minibatches of 256 per fitting pass")
+    parser.add_argument("--batches", type=int, default=40, help="minibatches (of the config's size) each model steps")
     parser.add_argument("--episodes", type=int, default=3, help="episodes per collection timing")
     args = parser.parse_args()
     cfg = load_run_config(ImitateConfig, "dagger_long", "agents", ["policy.memory_map=48"])

@@ -104,7 +104,7 @@ def markdown_table(report: dict[str, Any]) -> str:
                 f"{q[m]['iqm']:.2f} [{q[m]['ci_low']:.2f}, {q[m]['ci_high']:.2f}]"
                 for m in ("success", "spl", "collision")
             ]
-            per_seed = ", ".join(f"{x:.2f}" for x in q["success"].get("per_seed", [])) or "–"
+            per_seed = ", ".join(f"{x:.2f}" for x in q["success"]["per_seed"])
             lines.append(f"| {name} | {q['runs']} | " + " | ".join(cells) + f" | {per_seed} |")
     n = report["episodes"]
     lines.append("")

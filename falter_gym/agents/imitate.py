@@ -203,6 +203,13 @@ def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, devi
     return out
 
 
+def fit_optimizer(policy: Any, cfg: ImitateConfig) -> torch.optim.Optimizer:
+    """Lay out ``policy``'s conv weights for fitting (channels-last with ``cfg.channels_last``, else
+    contiguous) and make its AdamW, after the layout: the optimizer's moments take the weights' layout."""
+    policy.to(memory_format=torch.channels_last if cfg.channels_last else torch.contiguous_format)
+    return torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+
+
 def bc_step(
     policy: Any, optimizer: torch.optim.Optimizer, obs: dict, actions: torch.Tensor, ent_weight: float
 ) -> float:
@@ -232,9 +239,7 @@ def bc_fit(
     ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
     error are kept (early stopping on the imitation's own validation worlds)."""
     policy = model.policy
-    # Channels-last conv weights while fitting (before the optimizer: its moments take their layout).
-    policy.to(memory_format=torch.channels_last if cfg.channels_last else torch.contiguous_format)
-    optimizer = torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    optimizer = fit_optimizer(policy, cfg)
     losses: list[float] = []
     errors: list[float] = []
     best = (float("inf"), copy.deepcopy(policy.state_dict()))
