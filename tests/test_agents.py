@@ -370,3 +370,34 @@ def test_channels_last_fitting_matches_the_contiguous_one_and_saves_contiguous_w
         weights = torch.load(fh, map_location="cpu", weights_only=True)
     convs = [w for w in weights.values() if w.ndim == 4]
     assert convs and all(w.is_contiguous() for w in convs)
+
+
+def test_dagger_selects_the_model_whose_own_rollouts_succeeded_most(tmp_path: Path) -> None:
+    """select_rollouts: every round's learner is kept; model.zip is, of those that flew (nearly) alone
+    (beta <= select_max_beta) and the final one (which flies select_rollouts more worlds), the one with the
+    highest rollout success, the later on a tie; its files are copied as they were written."""
+    base = imitate(imitate_cfg(tmp_path, epochs=3))
+    cfg = imitate_cfg(tmp_path, name="sel", method="dagger", dataset=str(base.with_name("dataset.npz")), rounds=3,
+                      episodes_per_round=2, epochs=2, round_epochs=1, beta0=0.5, beta_decay=0.0,
+                      select_rollouts=2)  # fmt: skip
+    path = imitate(cfg)
+    log = json.loads(path.with_name("imitation_log.json").read_text())
+    assert [r["beta"] for r in log[1:]] == [0.5, 0.0, 0.0]  # round 1 (model 0) flew half with the expert
+    selection = json.loads(path.with_name("selection.json").read_text())
+    own = {str(r["round"] - 1): np.mean([e["success"] for e in r["episodes"]]) for r in log[2:]}
+    own["3"] = np.mean([e["success"] for e in selection["final_rollouts"]])
+    assert len(selection["final_rollouts"]) == 2 and selection["success"] == pytest.approx(own)
+    best = max(own.values())
+    assert selection["selected"] == max(int(m) for m, s in own.items() if s == best)
+    kept = path.parent / "rounds"
+    assert sorted(p.name for p in kept.glob("round?.zip")) == [f"round{m}.zip" for m in range(4)]
+    chosen = kept / f"round{selection['selected']}.zip"
+    assert path.read_bytes() == chosen.read_bytes()
+    assert vecnormalize_path(path).read_bytes() == vecnormalize_path(chosen).read_bytes()
+    assert json.loads(path.with_name("train_summary.json").read_text())["selected_round"] == selection["selected"]
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    action, _ = SB3Policy.load(path, env).predict(env.reset(seed=0)[0])
+    assert action.shape == (4,)
+    env.close()
+    with pytest.raises(ValueError, match="select_rollouts"):
+        imitate_cfg(tmp_path, select_rollouts=5)  # method bc

@@ -206,6 +206,17 @@ class ImitateConfig:
         True, "keep the epoch with the lowest held-out action error (needs validation_episodes > 0)"
     )
     validation_episodes: int = param(3, "held-out expert episodes for the action error", low=0)
+    select_rollouts: int = param(
+        0,
+        "DAgger model selection by the learners' own flights: after the last round the final model flies this "
+        "many more training worlds (beta 0, not fitted), and model.zip becomes the model, of those whose "
+        "rollouts had beta <= select_max_beta (each round's learner and the final one), whose rollouts "
+        "succeeded most (the later on a tie; all kept under rounds/). 0: the final model, none kept",
+        low=0,
+    )
+    select_max_beta: float = param(
+        0.05, "select_rollouts: only learners whose rollouts the expert flew this share of at most", low=0.0, high=1.0
+    )
     max_episode_steps: int = param(450, "cap on the steps of one collected (and validation) episode", low=1)
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
@@ -214,6 +225,13 @@ class ImitateConfig:
         "fit with the conv weights in channels-last memory layout (oneDNN's faster convolution backward on "
         "CPU: benchmarks/imitation_speed.py); the saved model is laid out as ever",
     )
+
+    def __post_init__(self) -> None:
+        if self.select_rollouts and (self.method != "dagger" or not self.rounds):
+            raise ValueError(
+                f"select_rollouts {self.select_rollouts} needs method dagger with rounds >= 1 (got method "
+                f"{self.method!r}, rounds {self.rounds}); allowed: 0 for bc"
+            )
 
 
 @dataclass(frozen=True)

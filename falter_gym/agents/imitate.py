@@ -33,10 +33,10 @@ from falter_gym.agents.discrete import binned_space, from_bins, space_bins, to_b
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
-from falter_gym.agents.policies import SB3Policy
+from falter_gym.agents.policies import SB3Policy, vecnormalize_path
 from falter_gym.agents.stacking import stack_dataset, stacked_space
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
-from falter_gym.config import atomic_write_text, save_yaml
+from falter_gym.config import atomic_write_bytes, atomic_write_text, save_yaml
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
 #: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory).
@@ -378,17 +378,21 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     )
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
+    kept = out / "rounds"
+    if cfg.select_rollouts:
+        kept.mkdir(exist_ok=True)
     for r in range(1, rounds + 1):
         beta = cfg.beta0 * cfg.beta_decay ** (r - 1)
-        learner = out / f".learner_round{r}.zip"
+        learner = (kept / f"round{r - 1}.zip") if cfg.select_rollouts else (out / f".learner_round{r}.zip")
         save_model(model, learner)
-        save_normalizer(norm, learner.with_name(f"{learner.stem}_vecnormalize.pkl"))
+        save_normalizer(norm, vecnormalize_path(learner))
         first = base + r * ROUND_STRIDE
         new, stats = collect_parallel(
             cfg, list(range(first, first + cfg.episodes_per_round)), beta, str(learner), workers
         )
-        learner.unlink()
-        learner.with_name(f"{learner.stem}_vecnormalize.pkl").unlink()
+        if not cfg.select_rollouts:
+            learner.unlink()
+            vecnormalize_path(learner).unlink()
         data = Dataset.join([data, new])
         norm.obs_rms["state"].update(new.state.astype(np.float64))
         train0 = time.perf_counter()
@@ -401,8 +405,24 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         )  # fmt: skip
 
     data.save(out / "dataset.npz")
-    save_normalizer(norm, out / "model_vecnormalize.pkl")
-    save_model(model, out / "model.zip")
+    selected = None
+    if cfg.select_rollouts:
+        last = kept / f"round{rounds}.zip"
+        save_model(model, last)
+        save_normalizer(norm, vecnormalize_path(last))
+        first = base + (rounds + 1) * ROUND_STRIDE
+        _, stats = collect_parallel(cfg, list(range(first, first + cfg.select_rollouts)), 0.0, str(last), workers)
+        flown = [(e["round"] - 1, e["beta"], e["episodes"]) for e in log[1:]] + [(rounds, 0.0, stats)]
+        successes = {m: float(np.mean([x["success"] for x in eps])) for m, b, eps in flown if b <= cfg.select_max_beta}
+        selected = max(successes, key=lambda m: (successes[m], m))  # the later model on a tie
+        selection = {"success": successes, "selected": selected, "final_rollouts": stats}
+        atomic_write_text(out / "selection.json", json.dumps(selection, indent=2))
+        chosen = kept / f"round{selected}.zip"  # (its files as written, the normaliser of its own rollouts)
+        atomic_write_bytes(out / "model.zip", chosen.read_bytes())
+        atomic_write_bytes(out / "model_vecnormalize.pkl", vecnormalize_path(chosen).read_bytes())
+    else:
+        save_normalizer(norm, out / "model_vecnormalize.pkl")
+        save_model(model, out / "model.zip")
     norm.close()
     wall = time.perf_counter() - wall0
     atomic_write_text(out / "imitation_log.json", json.dumps(log, indent=2))
@@ -415,6 +435,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
                 "wall_time_s": wall,
                 "workers": workers,
                 "train_time_s": train_time,
+                **({"selected_round": selected} if selected is not None else {}),
             },
             indent=2,
         ),
