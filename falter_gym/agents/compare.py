@@ -41,31 +41,42 @@ TABLE_COLUMNS = (
 _PLOT_METRICS = ("success", "spl", "collision")
 
 
+def _run_folder(model: Path) -> Path | None:
+    """The folder holding the ``train_summary.json`` of a model: its own, or for a checkpoint or a kept
+    DAgger round (``<run>/checkpoints/x.zip``, ``<run>/rounds/x.zip``) its run's."""
+    for folder in (model.parent, model.parent.parent):
+        if (folder / "train_summary.json").is_file():
+            return folder
+    return None
+
+
 def training_info(policy: str) -> dict[str, Any] | None:
     """The ``train_summary.json`` of a model's run folder (training wall time, timesteps), if any; for a
-    checkpoint, the whole run's (an upper bound on the time to reach it); for an ensemble, the sum of
-    its members' times."""
+    checkpoint, the whole run's (an upper bound on the time to reach it); for an ensemble, the sum over
+    its members' distinct runs (members from one run, such as its rounds, count that run once)."""
     if policy.startswith(ENSEMBLE_PREFIX):
-        members = [training_info(path) for path in ensemble_paths(policy)]
-        if any(m is None for m in members):
+        paths = ensemble_paths(policy)
+        folders = [_run_folder(Path(path)) for path in paths]
+        if any(f is None for f in folders):
             return None
+        runs = list(dict.fromkeys(folders))
+        members = [json.loads((f / "train_summary.json").read_text()) for f in runs]
         return {
             "algo": "ensemble",
             "timesteps": sum(int(m.get("timesteps", 0)) for m in members),
             "wall_time_s": sum(m.get("wall_time_s", 0.0) + m.get("init_wall_time_s", 0.0) for m in members),
-            "note": f"the sum of its {len(members)} members' training",
+            "note": f"the sum of its {len(paths)} members' training ({len(runs)} distinct runs)",
         }
     if not policy.endswith(".zip"):
         return None
     model = Path(policy)
-    for folder in (model.parent, model.parent.parent):  # a model, or a run's checkpoints/<checkpoint>.zip
-        path = folder / "train_summary.json"
-        if path.is_file():
-            info = json.loads(path.read_text())
-            if folder != model.parent:
-                info["note"] = "the whole run's time (this is one of its checkpoints)"
-            return info
-    return None
+    folder = _run_folder(model)
+    if folder is None:
+        return None
+    info = json.loads((folder / "train_summary.json").read_text())
+    if folder != model.parent:
+        info["note"] = "the whole run's time (this is one of its checkpoints or kept rounds)"
+    return info
 
 
 def _fmt(stat: dict[str, float]) -> str:
