@@ -2,7 +2,7 @@
 # round_epochs=1) with select_rollouts=100: model.zip is the round's learner whose own DAgger rollouts
 # succeeded most (selection.json); beside it the same run's last model (rounds/round12.zip, what model.zip was
 # before) and the mean action of the three models whose rollouts succeeded most (rounds 11, 5, 12), one
-# training seed (session 18 retrained seed 0 on a host about 2x slower; no time was left for seed 1), and
+# training seed (session 18 retrained seed 0 on a host about 2.3x slower; no time left for seed 1), and
 # the expert (the current default preset), on the same 100 held-out Rooms-v0 episodes as
 # configs/compare/session11.yaml. The runs are not shipped: train them first (README,
 # "Session 17"), then `falter compare session17`; the committed report (docs/results/session17/) is the
