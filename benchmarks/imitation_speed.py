@@ -38,11 +38,11 @@ from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, load_run_c
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.imitate import (
     Dataset,
-    _obs_tensors,
-    _SpacesOnly,
+    SpacesOnly,
     bc_step,
     collect,
     fit_optimizer,
+    obs_tensors,
     train_config_of,
 )
 from falter_gym.agents.memory import MAP_KEY, with_map
@@ -59,7 +59,7 @@ def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[boo
     models = {}
     for layout in (True, False):
         torch.manual_seed(cfg.seed)
-        policy = build_model(train_config_of(cfg), _SpacesOnly(norm, space, norm.action_space)).policy
+        policy = build_model(train_config_of(cfg), SpacesOnly(norm, space, norm.action_space)).policy
         optimizer = fit_optimizer(policy, dataclasses.replace(cfg, channels_last=layout))
         policy.set_training_mode(True)
         models[layout] = (policy, optimizer)
@@ -67,7 +67,7 @@ def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[boo
     order = np.random.default_rng(0).permutation(len(data))
     for i, start in enumerate(range(0, len(order), cfg.batch_size)):
         idx = order[start : start + cfg.batch_size]
-        obs = _obs_tensors(data, idx, None, torch.device("cpu"))
+        obs = obs_tensors(data, idx, None, torch.device("cpu"))
         actions = torch.as_tensor(data.action[idx])
         for layout in (True, False) if i % 2 == 0 else (False, True):
             policy, optimizer = models[layout]

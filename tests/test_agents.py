@@ -315,11 +315,16 @@ def test_ensemble_acts_with_its_members_mean_and_sums_their_training(tmp_path: P
     info = training_info("ensemble:" + ",".join(paths))
     walls = [json.loads((Path(p).parent / "train_summary.json").read_text())["wall_time_s"] for p in paths]
     assert info is not None and info["wall_time_s"] == pytest.approx(sum(walls))
+    assert info["note"].endswith("(2 distinct runs)")
     kept = Path(paths[0]).parent / "rounds" / "round0.zip"  # a kept DAgger round of run m0: one run, counted once
     kept.parent.mkdir()
     shutil.copyfile(paths[0], kept)
     info = training_info(f"ensemble:{paths[0]},{kept}")
-    assert info is not None and info["wall_time_s"] == pytest.approx(walls[0]) and "1 distinct run" in info["note"]
+    assert (
+        info is not None
+        and info["wall_time_s"] == pytest.approx(walls[0])
+        and info["note"].endswith("(1 distinct run)")
+    )
     with pytest.raises(ModelFileError, match="at least 2 model paths"):
         load_policy(f"ensemble:{paths[0]}", env)
     with pytest.raises(ModelFileError, match="does not exist"):

@@ -65,7 +65,7 @@ def training_info(policy: str) -> dict[str, Any] | None:
             "algo": "ensemble",
             "timesteps": sum(int(m.get("timesteps", 0)) for m in members),
             "wall_time_s": sum(m.get("wall_time_s", 0.0) + m.get("init_wall_time_s", 0.0) for m in members),
-            "note": f"the sum of its {len(paths)} members' training ({len(runs)} distinct runs)",
+            "note": f"the sum of its {len(paths)} members' training ({len(runs)} distinct {'run' if len(runs) == 1 else 'runs'})",
         }
     if not policy.endswith(".zip"):
         return None

@@ -182,7 +182,7 @@ def collect_parallel(
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
 
-def _obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device, k: int = 1) -> dict:
+def obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device, k: int = 1) -> dict:
     """The policy's input for samples ``idx``: the state normalised, then (``k`` > 1) ``k`` steps stacked."""
     if k == 1:
         depth, state = data.depth[idx], data.state[idx]
@@ -249,7 +249,7 @@ def bc_fit(
         total, batches = 0.0, 0
         for start in range(0, len(order), cfg.batch_size):
             idx = order[start : start + cfg.batch_size]
-            obs = _obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
+            obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
             actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
             total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
             batches += 1
@@ -276,21 +276,21 @@ def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset,
     with torch.no_grad():
         for start in range(0, len(data), batch):
             idx = np.arange(start, min(start + batch, len(data)))
-            obs = _obs_tensors(data, idx, norm, policy.device, _stack_of(model, data))
+            obs = obs_tensors(data, idx, norm, policy.device, _stack_of(model, data))
             act = _continuous(model, policy._predict(obs, deterministic=True).cpu().numpy())
             errs.append(((np.clip(act, -1.0, 1.0) - data.action[idx]) ** 2).sum())
     return float(np.sum(errs) / data.action.size)
 
 
-class _SpacesOnly(VecEnvWrapper):
+class SpacesOnly(VecEnvWrapper):
     """Gives a model built for imitation its observation space (stacked, with a memory map) and action
     space (binned); imitation never steps it."""
 
     def reset(self) -> Any:
-        raise RuntimeError("_SpacesOnly only carries spaces for building a model")
+        raise RuntimeError("SpacesOnly only carries spaces for building a model")
 
     def step_wait(self) -> Any:
-        raise RuntimeError("_SpacesOnly only carries spaces for building a model")
+        raise RuntimeError("SpacesOnly only carries spaces for building a model")
 
 
 def _labels(model: BaseAlgorithm, actions: np.ndarray) -> np.ndarray:
@@ -341,7 +341,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     bins = cfg.policy.action_bins
     action_space = binned_space(norm.action_space, bins) if bins else norm.action_space
     plain = space == norm.observation_space and action_space == norm.action_space
-    model = build_model(train_config_of(cfg), norm if plain else _SpacesOnly(norm, space, action_space))
+    model = build_model(train_config_of(cfg), norm if plain else SpacesOnly(norm, space, action_space))
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
     val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)
