@@ -412,3 +412,48 @@ def test_dagger_selects_the_model_whose_own_rollouts_succeeded_most(tmp_path: Pa
     env.close()
     with pytest.raises(ValueError, match="select_rollouts"):
         imitate_cfg(tmp_path, select_rollouts=5)  # method bc
+
+
+def test_weight_average_is_the_moving_average_of_the_steps_and_leaves_the_fit_alone(tmp_path: Path) -> None:
+    """ema_decay: the average after weights w1, w2 at decay 0.5 is w1 / 2 + w2 / 2 (hand-computed);
+    inside averaged_weights the policy holds it, after it its own weights again. In a run the fitting
+    follows the same losses as without averaging, while the saved model (and the logged held-out error)
+    is the average's."""
+    import torch
+
+    from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET
+    from falter_gym.agents.evaluation import split_seeds
+    from falter_gym.agents.imitate import action_error, averaged_weights, collect_parallel, weight_average
+
+    net = torch.nn.Linear(2, 1)
+    assert weight_average(net, 0.0) is None
+    average = weight_average(net, 0.5)
+    with averaged_weights(net, average):  # never updated: the net's own weights
+        assert torch.equal(net.weight, net.weight.detach().clone())
+    for value in (1.0, 3.0):
+        with torch.no_grad():
+            net.weight.fill_(value)
+        average.update_parameters(net)
+    with averaged_weights(net, average):
+        assert torch.allclose(net.weight, torch.full((1, 2), 2.0))
+    assert torch.equal(net.weight, torch.full((1, 2), 3.0))
+
+    plain = imitate(imitate_cfg(tmp_path, name="plain", epochs=3, select_best_epoch=False))
+    dataset = str(plain.with_name("dataset.npz"))
+    averaged = imitate(imitate_cfg(tmp_path, name="ema", epochs=3, select_best_epoch=False, dataset=dataset,
+                                   ema_decay=0.9))  # fmt: skip
+    logs = [json.loads(p.with_name("imitation_log.json").read_text())[0] for p in (plain, averaged)]
+    assert logs[0]["loss"] == logs[1]["loss"]  # the same fit
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    loaded = [SB3Policy.load(p, env) for p in (plain, averaged)]
+    weights = [np.concatenate([w.detach().numpy().ravel() for w in m.model.policy.parameters()]) for m in loaded]
+    assert not np.allclose(weights[0], weights[1])
+    cfg = imitate_cfg(tmp_path)  # the logged held-out error is the saved weights' (its episodes collected again)
+    seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)
+    validation, _ = collect_parallel(cfg, seeds, 1.0, None, 1)
+    assert logs[1]["val_error"] != logs[0]["val_error"]
+    for log, model in zip(logs, loaded):
+        assert log["val_error"] == pytest.approx(action_error(model.model, model.normalizer, validation), abs=0)
+    env.close()
+    with pytest.raises(ConfigError, match="ema_decay"):
+        imitate_cfg(tmp_path, ema_decay=1.0)

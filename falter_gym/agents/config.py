@@ -205,6 +205,14 @@ class ImitateConfig:
     select_best_epoch: bool = param(
         True, "keep the epoch with the lowest held-out action error (needs validation_episodes > 0)"
     )
+    ema_decay: float = param(
+        0.0,
+        "exponential moving average of the policy's weights over the minibatch steps of the whole run "
+        "(torch.optim.swa_utils, decay per step): the learners that fly DAgger rounds, the kept rounds, the "
+        "held-out errors and model.zip use the averaged weights, the fitting goes on from its own; 0: off",
+        low=0.0,
+        high=0.9999,
+    )
     validation_episodes: int = param(3, "held-out expert episodes for the action error", low=0)
     select_rollouts: int = param(
         0,

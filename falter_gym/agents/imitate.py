@@ -14,11 +14,13 @@ scores and ``falter train`` fine-tunes (``init_from``).
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import os
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +29,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
+from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
 from falter_gym.agents.discrete import binned_space, from_bins, space_bins, to_bins
@@ -225,6 +228,34 @@ def bc_step(
     return float(loss.detach())
 
 
+def weight_average(policy: Any, decay: float) -> AveragedModel | None:
+    """An exponential moving average of ``policy``'s weights (and buffers), ``decay`` per update: after
+    updates with weights w_1, w_2, ... it holds w_1, then decay * previous + (1 - decay) * w_k. None for
+    ``decay`` 0 (no averaging)."""
+    if decay <= 0.0:
+        return None
+    return AveragedModel(policy, multi_avg_fn=get_ema_multi_avg_fn(decay), use_buffers=True)
+
+
+def _average_state(average: AveragedModel | None) -> dict | None:
+    return copy.deepcopy(average.state_dict()) if average is not None else None
+
+
+@contextlib.contextmanager
+def averaged_weights(policy: Any, average: AveragedModel | None) -> Iterator[None]:
+    """``policy`` with ``average``'s weights inside the block and its own again after it (no average, or
+    one never updated: its own throughout)."""
+    if average is None or int(average.n_averaged) == 0:
+        yield
+        return
+    own = copy.deepcopy(policy.state_dict())
+    policy.load_state_dict(average.module.state_dict())
+    try:
+        yield
+    finally:
+        policy.load_state_dict(own)
+
+
 def bc_fit(
     model: BaseAlgorithm,
     norm: VecNormalize | None,
@@ -233,16 +264,19 @@ def bc_fit(
     rng: np.random.Generator,
     validation: Dataset | None = None,
     epochs: int | None = None,
+    average: AveragedModel | None = None,
 ) -> tuple[list[float], list[float]]:
     """Maximise the policy's log-likelihood of the expert actions (plus an entropy bonus, AdamW weight
     decay) for ``epochs`` (default ``cfg.epochs``); returns every epoch's mean loss and held-out action error. With
     ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
-    error are kept (early stopping on the imitation's own validation worlds)."""
+    error are kept (early stopping on the imitation's own validation worlds). With ``average``
+    (:func:`weight_average`) it is updated after every minibatch step, the held-out error is the averaged
+    weights', and the epoch kept restores both the weights and their average."""
     policy = model.policy
     optimizer = fit_optimizer(policy, cfg)
     losses: list[float] = []
     errors: list[float] = []
-    best = (float("inf"), copy.deepcopy(policy.state_dict()))
+    best = (float("inf"), copy.deepcopy(policy.state_dict()), _average_state(average))
     for _ in range(cfg.epochs if epochs is None else epochs):
         policy.set_training_mode(True)
         order = rng.permutation(len(data))
@@ -252,14 +286,19 @@ def bc_fit(
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
             actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
             total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
+            if average is not None:
+                average.update_parameters(policy)
             batches += 1
         losses.append(total / max(batches, 1))
         if validation is not None and len(validation):
-            errors.append(action_error(model, norm, validation))
+            with averaged_weights(policy, average):
+                errors.append(action_error(model, norm, validation))
             if errors[-1] < best[0]:
-                best = (errors[-1], copy.deepcopy(policy.state_dict()))
+                best = (errors[-1], copy.deepcopy(policy.state_dict()), _average_state(average))
     if errors and cfg.select_best_epoch:
         policy.load_state_dict(best[1])
+        if average is not None:
+            average.load_state_dict(best[2])
     policy.to(memory_format=torch.contiguous_format)
     policy.set_training_mode(False)
     return losses, errors
@@ -368,14 +407,13 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
             "untrained_val_error": action_error(model, norm, validation) if validation is not None else None,
         }
     ]
+    average = weight_average(model.policy, cfg.ema_decay)
     train0 = time.perf_counter()
-    losses, errors = bc_fit(model, norm, data, cfg, rng, validation)
+    losses, errors = bc_fit(model, norm, data, cfg, rng, validation, average=average)
     train_time = time.perf_counter() - train0
-    log[0].update(
-        loss=losses,
-        epoch_val_error=errors,
-        val_error=action_error(model, norm, validation) if validation is not None else None,
-    )
+    with averaged_weights(model.policy, average):
+        val_error = action_error(model, norm, validation) if validation is not None else None
+    log[0].update(loss=losses, epoch_val_error=errors, val_error=val_error)
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
     kept = out / "rounds"
@@ -384,7 +422,8 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     for r in range(1, rounds + 1):
         beta = cfg.beta0 * cfg.beta_decay ** (r - 1)
         learner = (kept / f"round{r - 1}.zip") if cfg.select_rollouts else (out / f".learner_round{r}.zip")
-        save_model(model, learner)
+        with averaged_weights(model.policy, average):
+            save_model(model, learner)
         save_normalizer(norm, vecnormalize_path(learner))
         first = base + r * ROUND_STRIDE
         new, stats = collect_parallel(
@@ -396,19 +435,22 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         data = Dataset.join([data, new])
         norm.obs_rms["state"].update(new.state.astype(np.float64))
         train0 = time.perf_counter()
-        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, cfg.round_epochs if r < rounds else None)
+        epochs = cfg.round_epochs if r < rounds else None
+        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, epochs, average)
         train_time += time.perf_counter() - train0
+        with averaged_weights(model.policy, average):
+            val_error = action_error(model, norm, validation) if validation is not None else None
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
-             "epoch_val_error": errors,
-             "val_error": action_error(model, norm, validation) if validation is not None else None}
+             "epoch_val_error": errors, "val_error": val_error}
         )  # fmt: skip
 
     data.save(out / "dataset.npz")
     selected = None
     if cfg.select_rollouts:
         last = kept / f"round{rounds}.zip"
-        save_model(model, last)
+        with averaged_weights(model.policy, average):
+            save_model(model, last)
         save_normalizer(norm, vecnormalize_path(last))
         first = base + (rounds + 1) * ROUND_STRIDE
         _, stats = collect_parallel(cfg, list(range(first, first + cfg.select_rollouts)), 0.0, str(last), workers)
@@ -422,7 +464,8 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         atomic_write_bytes(out / "model_vecnormalize.pkl", vecnormalize_path(chosen).read_bytes())
     else:
         save_normalizer(norm, out / "model_vecnormalize.pkl")
-        save_model(model, out / "model.zip")
+        with averaged_weights(model.policy, average):
+            save_model(model, out / "model.zip")
     norm.close()
     wall = time.perf_counter() - wall0
     atomic_write_text(out / "imitation_log.json", json.dumps(log, indent=2))
