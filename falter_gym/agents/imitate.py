@@ -7,6 +7,9 @@
 - **DAgger** (Ross et al. 2011): after round 0 (BC), each round flies episodes where the expert acts
   with probability beta_r = beta0 * beta_decay^(r-1) and the learner otherwise; every visited state is
   labelled with the expert's action and added to the dataset; the policy is retrained on the aggregate.
+- **Weight average** (``ema_decay``): an exponential moving average of the weights over every minibatch
+  step flies the rounds and is saved; **model selection** (``select_rollouts``): ``model.zip`` is the
+  round's learner whose own rollouts succeeded most.
 
 The result is an SB3 PPO model (``model.zip`` + ``model_vecnormalize.pkl``) that ``falter evaluate``
 scores and ``falter train`` fine-tunes (``init_from``).
