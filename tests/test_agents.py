@@ -428,8 +428,10 @@ def test_weight_average_is_the_moving_average_of_the_steps_and_leaves_the_fit_al
     net = torch.nn.Linear(2, 1)
     assert weight_average(net, 0.0) is None
     average = weight_average(net, 0.5)
+    with torch.no_grad():
+        net.weight.fill_(-1.0)  # changed after the average was made, which was never updated
     with averaged_weights(net, average):  # never updated: the net's own weights
-        assert torch.equal(net.weight, net.weight.detach().clone())
+        assert torch.equal(net.weight, torch.full((1, 2), -1.0))
     for value in (1.0, 3.0):
         with torch.no_grad():
             net.weight.fill_(value)

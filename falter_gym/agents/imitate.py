@@ -259,6 +259,23 @@ def averaged_weights(policy: Any, average: AveragedModel | None) -> Iterator[Non
         policy.load_state_dict(own)
 
 
+def _held_out_error(
+    model: BaseAlgorithm, norm: VecNormalize, validation: Dataset | None, average: AveragedModel | None
+) -> float | None:
+    """The action error on ``validation`` of the weights a run saves (their average, if any)."""
+    if validation is None:
+        return None
+    with averaged_weights(model.policy, average):
+        return action_error(model, norm, validation)
+
+
+def _save_run_model(model: BaseAlgorithm, norm: VecNormalize, path: Path, average: AveragedModel | None) -> None:
+    """Save the weights a run flies and keeps (their average, if any) to ``path`` and its normaliser beside it."""
+    with averaged_weights(model.policy, average):
+        save_model(model, path)
+    save_normalizer(norm, vecnormalize_path(path))
+
+
 def bc_fit(
     model: BaseAlgorithm,
     norm: VecNormalize | None,
@@ -414,9 +431,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     train0 = time.perf_counter()
     losses, errors = bc_fit(model, norm, data, cfg, rng, validation, average=average)
     train_time = time.perf_counter() - train0
-    with averaged_weights(model.policy, average):
-        val_error = action_error(model, norm, validation) if validation is not None else None
-    log[0].update(loss=losses, epoch_val_error=errors, val_error=val_error)
+    log[0].update(loss=losses, epoch_val_error=errors, val_error=_held_out_error(model, norm, validation, average))
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
     kept = out / "rounds"
@@ -425,9 +440,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     for r in range(1, rounds + 1):
         beta = cfg.beta0 * cfg.beta_decay ** (r - 1)
         learner = (kept / f"round{r - 1}.zip") if cfg.select_rollouts else (out / f".learner_round{r}.zip")
-        with averaged_weights(model.policy, average):
-            save_model(model, learner)
-        save_normalizer(norm, vecnormalize_path(learner))
+        _save_run_model(model, norm, learner, average)
         first = base + r * ROUND_STRIDE
         new, stats = collect_parallel(
             cfg, list(range(first, first + cfg.episodes_per_round)), beta, str(learner), workers
@@ -441,20 +454,16 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         epochs = cfg.round_epochs if r < rounds else None
         losses, errors = bc_fit(model, norm, data, cfg, rng, validation, epochs, average)
         train_time += time.perf_counter() - train0
-        with averaged_weights(model.policy, average):
-            val_error = action_error(model, norm, validation) if validation is not None else None
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
-             "epoch_val_error": errors, "val_error": val_error}
+             "epoch_val_error": errors, "val_error": _held_out_error(model, norm, validation, average)}
         )  # fmt: skip
 
     data.save(out / "dataset.npz")
     selected = None
     if cfg.select_rollouts:
         last = kept / f"round{rounds}.zip"
-        with averaged_weights(model.policy, average):
-            save_model(model, last)
-        save_normalizer(norm, vecnormalize_path(last))
+        _save_run_model(model, norm, last, average)
         first = base + (rounds + 1) * ROUND_STRIDE
         _, stats = collect_parallel(cfg, list(range(first, first + cfg.select_rollouts)), 0.0, str(last), workers)
         flown = [(e["round"] - 1, e["beta"], e["episodes"]) for e in log[1:]] + [(rounds, 0.0, stats)]
@@ -466,9 +475,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         atomic_write_bytes(out / "model.zip", chosen.read_bytes())
         atomic_write_bytes(out / "model_vecnormalize.pkl", vecnormalize_path(chosen).read_bytes())
     else:
-        save_normalizer(norm, out / "model_vecnormalize.pkl")
-        with averaged_weights(model.policy, average):
-            save_model(model, out / "model.zip")
+        _save_run_model(model, norm, out / "model.zip", average)
     norm.close()
     wall = time.perf_counter() - wall0
     atomic_write_text(out / "imitation_log.json", json.dumps(log, indent=2))
