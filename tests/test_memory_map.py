@@ -8,14 +8,29 @@ import json
 import math
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
+from stable_baselines3 import PPO
 
 from falter_gym.agents import evaluation
 from falter_gym.agents.config import EnvSpec
 from falter_gym.agents.imitate import Dataset, collect, imitate
-from falter_gym.agents.memory import FREE, MAP_KEY, OCCUPIED, UNSEEN, MemoryMapper, behind_cells, egocentric_image
-from falter_gym.agents.policies import PolicyCarry, SB3Policy
+from falter_gym.agents.memory import (
+    FREE,
+    MAP_KEY,
+    OCCUPIED,
+    TRAIL_FIRST,
+    TRAIL_FULL,
+    UNSEEN,
+    MemoryMapper,
+    behind_cells,
+    dwell_pixels,
+    egocentric_image,
+    has_trail,
+    map_space,
+)
+from falter_gym.agents.policies import ModelFileError, PolicyCarry, SB3Policy
 from falter_gym.agents.train import train
 from falter_gym.baselines import FalterExpert
 from falter_gym.planning.obstacle_map import ObstacleMap
@@ -60,6 +75,27 @@ def test_egocentric_image_golden_pixels_heading_up_left_is_left() -> None:
     assert (edge[:, :, 24] == OCCUPIED)[:, :10].all() and (edge[:, 36, 24] != OCCUPIED).all()
 
 
+def test_trail_channel_golden_pixels_dwell_scale_and_channel_count() -> None:
+    """The trail channel, last: a cell flown through once reads TRAIL_FIRST, the copter's own cell after
+    45 frames 64 + 44 steps of 191/47 = 242.8 -> 243, 255 from TRAIL_FULL frames on, 0 where it
+    never was; 1.0 m behind the copter at yaw 0 is 9.5 rows below it (row 46, column 24); the band channels
+    are those of the image without the trail."""
+    assert dwell_pixels(np.array([0, 1, 45, TRAIL_FULL, 1000])).tolist() == [0, TRAIL_FIRST, 243, 255, 255]
+    m = hand_map()
+    p = np.array([0.05, 0.05])
+    dwell = np.zeros((m.size, m.size), np.uint16)
+    dwell[tuple(m.to_cell(p))] = 45
+    dwell[tuple(m.to_cell(np.array([-0.95, 0.05])))] = 1
+    img = egocentric_image(m, p, 0.0, SIZE, 2, [1, 0, 2], dwell)
+    assert img.shape == (4, SIZE, SIZE)
+    assert np.array_equal(img[:3], egocentric_image(m, p, 0.0, SIZE, 2, [1, 0, 2]))
+    assert sorted(map(tuple, np.argwhere(img[3] > 0).tolist())) == [(36, 24), (46, 24)]
+    assert img[3, 36, 24] == 243 and img[3, 46, 24] == TRAIL_FIRST
+    assert has_trail(map_space(4, SIZE)) and not has_trail(map_space(3, SIZE))
+    with pytest.raises(ValueError, match="allowed values: 3 .* or 4"):
+        has_trail(map_space(5, SIZE))
+
+
 def test_mapper_memory_equals_the_experts_own_and_walls_show_as_occupied() -> None:
     """Flown by the expert, the mapper's memory (observe only) holds exactly the expert's obstacle counts
     in the bands they share (the image keeps three bands, configs/expert/memory_map.yaml; the expert plans
@@ -67,20 +103,26 @@ def test_mapper_memory_equals_the_experts_own_and_walls_show_as_occupied() -> No
     are occupied pixels."""
     env = evaluation.make_env(EnvSpec(id="falter_gym/Rooms-v0"))
     expert = FalterExpert.from_env(env)
-    mapper = MemoryMapper.from_env(env, SIZE)
+    mapper, trailed = MemoryMapper.from_env(env, SIZE), MemoryMapper.from_env(env, SIZE, trail=True)
     obs, _ = env.reset(seed=1_000_000)
-    state, maps, start = None, None, np.array([True])
+    state, maps, tmaps, start = None, None, None, np.array([True])
     for _ in range(60):
         action, state = expert.predict(obs, state, start)
         image, maps = mapper.push(obs["depth"][None], obs["state"][None], start, maps)
+        timage, tmaps = trailed.push(obs["depth"][None], obs["state"][None], start, tmaps)
         start = np.array([False])
         obs, *_ = env.step(action)
     env.close()
+    # The trail: every frame counted once, in the copter's cell; the bands as without it.
+    assert timage.shape == (1, 4, SIZE, SIZE) and np.array_equal(timage[:, :3], image)
+    row, col = SIZE - behind_cells(SIZE), SIZE // 2  # the pixels round the copter's position
+    assert tmaps[0].dwell.sum() == 60 and timage[0, 3, row - 1 : row + 1, col - 1 : col + 1].any()
     mine, theirs = maps[0].obstacles, state[0].obstacles
     assert mine.band_centres == (1.5, 0.7, 2.3) and theirs.band_centres == (1.5, 0.7, 2.3, 2.55)
     assert mine.counts.sum() > 0 and np.array_equal(mine.counts, theirs.counts[:3])
     assert np.array_equal(mine.known, theirs.known) and mine.known.any()
     assert image.shape == (1, 3, SIZE, SIZE) and (image == OCCUPIED).any() and (image == FREE).any()
+    assert maps[0].dwell is None
     with pytest.raises(ValueError, match="allowed values: >= 36"):
         MemoryMapper(expert, 20)
 
@@ -117,6 +159,40 @@ def test_memory_map_imitation_trains_loads_and_keeps_its_memory(tmp_path: Path) 
         imitate_cfg(tmp_path, name="bad", policy={**SMALL_NET, "memory_map": 20})
 
 
+class SpacesEnv(gym.Env):
+    """An env of the given spaces only, to build a model of a foreign observation space."""
+
+    def __init__(self, observation_space: gym.Space, action_space: gym.Space) -> None:
+        self.observation_space, self.action_space = observation_space, action_space
+
+
+def test_trail_policy_records_loads_and_refuses_a_foreign_channel_count(tmp_path: Path) -> None:
+    """BC with policy.memory_trail: the dataset records 4-channel images whose last channel is the trail,
+    SB3Policy.load reads the trail from the model's channel count, and an image of another channel count
+    is a clear ModelFileError; the trail needs a memory map."""
+    path = imitate(
+        imitate_cfg(tmp_path, name="bctrail", epochs=1, policy={**SMALL_NET, "memory_map": SIZE, "memory_trail": True})
+    )
+    data = Dataset.load(path.with_name("dataset.npz"))
+    assert data.map is not None and data.map.shape == (len(data), 4, SIZE, SIZE)
+    assert set(np.unique(data.map[:, 3])) - {0} and (data.map[:, 3] == 0).any()
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    policy = SB3Policy.load(path, env)
+    assert policy.mapper is not None and policy.mapper.trail and policy.mapper.space().shape == (4, SIZE, SIZE)
+    obs, _ = env.reset(seed=1_000_000)
+    _, carry = policy.predict(obs, None, np.array([True]))
+    assert carry.memories[0].dwell is not None and carry.memories[0].dwell.sum() == 1
+    foreign = gym.spaces.Dict({**env.observation_space.spaces, MAP_KEY: map_space(5, SIZE)})
+    PPO("MultiInputPolicy", SpacesEnv(foreign, env.action_space), n_steps=64, device="cpu").save(
+        tmp_path / "foreign.zip"
+    )
+    with pytest.raises(ModelFileError, match="foreign.zip: memory image of 5 channels: allowed values: 3"):
+        SB3Policy.load(tmp_path / "foreign.zip", env)
+    env.close()
+    with pytest.raises(ValueError, match="memory_trail: true needs policy.memory_map"):
+        imitate_cfg(tmp_path, name="bad", policy={**SMALL_NET, "memory_trail": True})
+
+
 def test_dagger_collection_shows_the_learner_every_frame_with_the_datasets_image(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -133,7 +209,7 @@ def test_dagger_collection_shows_the_learner_every_frame_with_the_datasets_image
         return action, carry
 
     monkeypatch.setattr(SB3Policy, "predict", recording)
-    data, stats = collect(EnvSpec(**HALL_ENV), "default", str(path), 0.5, 40, 0, SIZE, [7])
+    data, stats = collect(EnvSpec(**HALL_ENV), "default", str(path), 0.5, 40, 0, SIZE, False, [7])
     monkeypatch.undo()
     assert len(seen) == len(data) == stats[0]["steps"] == 40
     assert all(np.array_equal(obs[MAP_KEY], image) for (obs, _), image in zip(seen, data.map))

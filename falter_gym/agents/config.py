@@ -73,6 +73,11 @@ class PolicyNet:
         low=0,
         high=256,
     )
+    memory_trail: bool = param(
+        False,
+        "with memory_map: one more image channel, the copter's own flown trail, each cell the frames spent "
+        "in it (falter_gym.agents.memory: where it came from, how long it has hovered)",
+    )
     action_bins: int = param(
         0,
         "0: a Gaussian over the continuous action box; an odd number >= 3: each action dimension a "
@@ -87,6 +92,8 @@ class PolicyNet:
             raise ValueError(
                 f"policy.memory_map {self.memory_map}: allowed values: 0 (none) or {MIN_MEMORY_MAP}..256 [px]"
             )
+        if self.memory_trail and not self.memory_map:
+            raise ValueError("policy.memory_trail: true needs policy.memory_map >= 36 (the trail is a channel of it)")
         if self.action_bins and (self.action_bins < 3 or self.action_bins % 2 == 0):
             raise ValueError(
                 f"policy.action_bins {self.action_bins}: allowed values: 0 (Gaussian) or an odd number 3..101"

@@ -61,7 +61,9 @@ def make_env(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
     )
 
 
-def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None, memory_map: int) -> Any:
+def _factory(
+    spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None, memory_map: int, memory_trail: bool
+) -> Any:
     def init() -> gym.Env:
         # The "module:id" form imports falter_gym (and so registers its envs) inside subprocess workers.
         env = gym.make(
@@ -71,7 +73,7 @@ def _factory(spec: EnvSpec, split: str, first: int, stride: int, cycle: int | No
             **dict(spec.overrides),
         )
         if memory_map:
-            env = MemoryMapObservation(env, memory_map)
+            env = MemoryMapObservation(env, memory_map, memory_trail)
         return SplitSeeds(Monitor(env), split, first, stride, cycle)
 
     return init
@@ -89,11 +91,12 @@ def make_vec_env(
     vec_env: str = "dummy",
     cycle: int | None = None,
     memory_map: int = 0,
+    memory_trail: bool = False,
 ) -> VecEnv:
     """``n_envs`` Monitor-wrapped envs; env ``i`` resets through seeds ``first + i, first + i + n_envs, ...``
     of ``split``. With ``memory_map`` > 0 each observation carries the memory image of that side [px]
-    (:class:`falter_gym.agents.memory.MemoryMapObservation`)."""
-    fns = [_factory(spec, split, first + i, n_envs, cycle, memory_map) for i in range(n_envs)]
+    (:class:`falter_gym.agents.memory.MemoryMapObservation`), with the trail channel if ``memory_trail``."""
+    fns = [_factory(spec, split, first + i, n_envs, cycle, memory_map, memory_trail) for i in range(n_envs)]
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env {vec_env!r}: allowed values: {', '.join(VEC_ENVS)}")
     if vec_env == "subproc" and n_envs > 1:

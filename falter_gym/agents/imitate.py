@@ -119,12 +119,14 @@ def collect(
     max_steps: int,
     mix_seed: int,
     memory_map: int,
+    memory_trail: bool,
     seeds: list[int],
 ) -> tuple[Dataset, list[dict[str, float]]]:
     """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
     (``learner_path``, an SB3 zip, fed every observation so that its recurrent state spans the episode);
     every observation is labelled with the expert's action. With ``memory_map`` > 0 the memory image of
-    that side [px] is recorded with every step (and given to the learner, which reads the same one)."""
+    that side [px] is recorded with every step (and given to the learner, which reads the same one), with
+    the trail channel if ``memory_trail``."""
     from falter_gym.baselines import FalterExpert
 
     torch.set_num_threads(1)
@@ -132,7 +134,7 @@ def collect(
     try:
         expert = FalterExpert.from_env(env, expert_preset)
         learner = SB3Policy.load(learner_path, env) if learner_path is not None and beta < 1.0 else None
-        mapper = MemoryMapper.from_env(env, memory_map) if memory_map else None
+        mapper = MemoryMapper.from_env(env, memory_map, memory_trail) if memory_map else None
         parts: list[Dataset] = []
         stats = []
         for seed in seeds:
@@ -183,7 +185,7 @@ def collect_parallel(
 ) -> tuple[Dataset, list[dict[str, float]]]:
     parts = map_seed_chunks(
         collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed,
-        cfg.policy.memory_map,
+        cfg.policy.memory_map, cfg.policy.memory_trail,
     )  # fmt: skip
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
@@ -396,7 +398,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     k, memory_map = cfg.policy.frame_stack, cfg.policy.memory_map
     space = stacked_space(norm.observation_space, k)
     if memory_map:
-        space = with_map(space, memory_map)
+        space = with_map(space, memory_map, cfg.policy.memory_trail)
     bins = cfg.policy.action_bins
     action_space = binned_space(norm.action_space, bins) if bins else norm.action_space
     plain = space == norm.observation_space and action_space == norm.action_space
@@ -409,10 +411,11 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     if cfg.dataset is not None:
         data = Dataset.load(cfg.dataset)
         stats: list[dict[str, float]] = []
-        if (data.map is not None) != bool(memory_map) or (memory_map and data.map.shape[-1] != memory_map):
+        want = space[MAP_KEY].shape if memory_map else None
+        if (None if data.map is None else data.map.shape[1:]) != want:
             raise ValueError(
                 f"dataset {cfg.dataset}: memory images {None if data.map is None else data.map.shape[1:]} do not fit "
-                f"policy.memory_map {memory_map}"
+                f"policy.memory_map {memory_map}, policy.memory_trail {cfg.policy.memory_trail} ({want})"
             )
     else:
         data, stats = collect_parallel(cfg, list(range(base, base + cfg.expert_episodes)), 1.0, None, workers)

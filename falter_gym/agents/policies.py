@@ -18,9 +18,8 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.vec_env import VecNormalize
 
 from falter_gym.agents.discrete import bins_of, from_bins, space_bins
-from falter_gym.agents.memory import MAP_KEY, MemoryMapper
+from falter_gym.agents.memory import MAP_KEY, MapMemory, MemoryMapper, has_trail
 from falter_gym.agents.stacking import FrameStack, stack_factor
-from falter_gym.baselines.expert import ExpertMemory
 
 ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 #: Policy-class modules of the SB3 algorithms ``falter`` trains (PPO's lives in ``common.policies``).
@@ -124,7 +123,7 @@ class PolicyCarry:
     a memory map: the stack of the last observations and the per-env obstacle memories."""
 
     stack: FrameStack | None = None
-    memories: list[ExpertMemory] | None = None
+    memories: list[MapMemory] | None = None
 
 
 class SB3Policy:
@@ -173,7 +172,11 @@ class SB3Policy:
                 )
             space = model.observation_space
             if isinstance(space, gym.spaces.Dict) and MAP_KEY in space.spaces:
-                mapper = MemoryMapper.from_env(env, int(space[MAP_KEY].shape[-1]))
+                try:
+                    trail = has_trail(space[MAP_KEY])
+                except ValueError as err:
+                    raise ModelFileError(f"{path}: {err}") from err
+                mapper = MemoryMapper.from_env(env, int(space[MAP_KEY].shape[-1]), trail)
                 if space[MAP_KEY] != mapper.space():
                     raise ModelFileError(
                         f"{path}: the model's memory map {space[MAP_KEY]} does not fit the expert's memory "

@@ -177,9 +177,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     summary_path = out / "train_summary.json"
     previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
 
-    mm = cfg.policy.memory_map
-    venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env, memory_map=mm)
-    eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes, memory_map=mm)
+    mm = {"memory_map": cfg.policy.memory_map, "memory_trail": cfg.policy.memory_trail}
+    venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env, **mm)
+    eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes, **mm)
     eval_env = _wrap_normalizer(cfg, eval_env, training=False)
     if checkpoint is not None:
         stats = vecnormalize_path(checkpoint)
