@@ -97,17 +97,24 @@ def cmd_expert(args: argparse.Namespace) -> int:
 
 
 def cmd_trace(args: argparse.Namespace) -> int:
-    """One episode of the expert, step by step: its decisions, and what it ended next to."""
+    """One episode of the expert, step by step: its decisions, and what it ended next to; with --policy
+    the policy flies and the expert shadows it."""
+    from falter_gym.agents.policies import load_policy
     from falter_gym.baselines import FalterExpert
-    from falter_gym.baselines.trace import nearest_primitives, trace_episode
+    from falter_gym.baselines.trace import disagreement, nearest_primitives, trace_episode
 
     env = gym.make(args.env, config=args.config)
-    steps, info = trace_episode(env, FalterExpert.from_env(env, args.preset), args.seed)
+    policy = load_policy(args.policy, env) if args.policy is not None else None
+    steps, info = trace_episode(env, FalterExpert.from_env(env, args.preset), args.seed, policy=policy)
     for s in steps:
         if s.step % args.every == 0 or s.step == len(steps) - 1:
             print(s.line())
     end = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
     print(f"end: {end} after {len(steps)} steps at {np.round(np.asarray(info['position']), 2).tolist()}")
+    if policy is not None:
+        print(f"{args.policy} flew; the expert's mode and its distance from the expert's action there:")
+        for row in disagreement(steps):
+            print("  " + row.line())
     for dist, kind, ident in nearest_primitives(env.unwrapped.world.primitives, np.asarray(info["position"])):
         print(f"  {dist:.3f} m from a {kind} (obstacle {ident})")
     env.close()
@@ -139,6 +146,11 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--config", default="default", help="env preset or YAML path")
     tr.add_argument("--preset", default="default", help="expert preset (configs/expert: default, thesis) or YAML")
     tr.add_argument("--every", type=int, default=1, help="print every N-th step (and the last)")
+    tr.add_argument(
+        "--policy",
+        default=None,
+        help="a policy (PATH.zip, random, ensemble:A.zip,B.zip) flies the episode; the expert plans alongside",
+    )
     tr.set_defaults(func=cmd_trace)
     agents_cli.add_parsers(sub)
     figures_cli.add_parser(sub)

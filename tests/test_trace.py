@@ -10,7 +10,7 @@ import pytest
 
 import falter_gym  # noqa: F401
 from falter_gym.baselines import FalterExpert
-from falter_gym.baselines.trace import nearest_primitives, trace_episode
+from falter_gym.baselines.trace import TraceStep, disagreement, nearest_primitives, trace_episode
 from falter_gym.cli import main
 from falter_gym.envs.primitives import Kind, Primitives
 
@@ -58,3 +58,62 @@ def test_trace_command_prints_every_nth_step_and_the_end(capsys) -> None:
     assert end and steps[:2] == [0, 25] and steps[-1] == int(end.group(2)) - 1
     assert all(s % 25 == 0 for s in steps[:-1])
     assert len(re.findall(r"^  [0-9.]+ m from a \w+ \(obstacle -?\d+\)$", out, flags=re.M)) == 3
+
+
+class Hover:
+    """A scripted policy with SB3's predict: hover, yawing left at a fifth of the top rate."""
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):  # noqa: ANN001, ANN201
+        return np.array([0.0, 0.0, 0.0, 0.2], np.float32), state
+
+
+def test_a_shadow_trace_flies_the_policy_and_labels_it_as_the_expert_would() -> None:
+    """With a policy the env flies the policy's actions (same poses as flying them by hand) and each step's
+    expert action is what FalterExpert.predict gives on that same sequence of observations."""
+    env = gym.make("falter_gym/Rooms-v0", max_episode_steps=40)
+    expert = FalterExpert.from_env(env)
+    steps, info = trace_episode(env, expert, 1_000_003, policy=Hover())
+    obs, _ = env.reset(seed=1_000_003)
+    labels, state, done, last = [], None, False, {}
+    while not done:
+        label, state = expert.predict(obs, state, episode_start=np.array([not labels]))
+        labels.append(label)
+        obs, _, terminated, truncated, last = env.step(np.array([0.0, 0.0, 0.0, 0.2], np.float32))
+        done = terminated or truncated
+    assert len(steps) == len(labels) == 40 and all(s.flown == pytest.approx((0.0, 0.0, 0.0, 0.2)) for s in steps)
+    np.testing.assert_array_equal(np.array([s.action for s in steps], np.float32), np.array(labels))
+    np.testing.assert_allclose(steps[-1].position, last["position"])
+    np.testing.assert_allclose(steps[-1].position, info["position"])
+    assert any(abs(s.action[0]) > 0.1 for s in steps)  # the expert wanted to go somewhere; hover did not
+    assert "flown=[+0.00 +0.00 +0.00 +0.20]" in steps[0].line()
+    env.close()
+
+
+def test_disagreement_by_mode_is_hand_computed() -> None:
+    """Two map steps, expert forward 1.0 and 0.5, flown 0 and 0.5: mean |diff| forward 0.5; one brake step,
+    expert yaw 0.5, flown yaw -0.5: 1.0; unshadowed steps do not count."""
+
+    def step(mode: str, action: tuple, flown: tuple | None) -> TraceStep:
+        return TraceStep(0, (0.0, 0.0, 1.0), 0.0, mode, action, 0, 0.0, flown=flown)
+
+    rows = disagreement(
+        [
+            step("map", (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)),
+            step("brake", (0.0, 0.0, 0.0, 0.5), (0.0, 0.0, 0.0, -0.5)),
+            step("map", (0.5, 0.0, 0.0, 0.0), (0.5, 0.0, 0.0, 0.0)),
+            step("climb", (0.0, 0.0, 1.0, 0.0), None),
+        ]
+    )
+    assert [(r.mode, r.steps) for r in rows] == [("map", 2), ("brake", 1)]
+    assert rows[0].share == pytest.approx(2 / 3) and rows[0].mean_abs == pytest.approx((0.5, 0.0, 0.0, 0.0))
+    assert rows[1].mean_abs == pytest.approx((0.0, 0.0, 0.0, 1.0))
+    assert "map" in rows[0].line() and "66.7%" in rows[0].line()
+
+
+def test_trace_command_with_a_policy_prints_the_disagreement_by_mode(capsys) -> None:
+    assert main(["trace", "1000003", "--every", "1000", "--policy", "random"]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"^\s+\d+ pos=.* flown=\[", out, flags=re.M)
+    rows = re.findall(r"^  (\w+) +(\d+) steps \( *([0-9.]+)%\)  \|flown - expert\| = \[", out, flags=re.M)
+    end = re.search(r"^end: \w+ after (\d+) steps", out, flags=re.M)
+    assert rows and end and sum(int(n) for _, n, _ in rows) == int(end.group(1))

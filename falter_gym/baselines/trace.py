@@ -4,6 +4,11 @@ Each step records what the planner chose (``PlanResult.mode`` and ``extra``: why
 clearance, the height band), the memory's band and margin, and the first vertices of its map path, moved
 from the odometry frame to the world frame (the known floor map fixes the offset). The end names the
 primitives nearest the final position (what a collision touched).
+
+With a ``policy`` (anything with SB3's ``predict``, a learned agent, say) the policy flies the episode and
+the expert plans alongside on the same observations, as a shadow: each step records the policy's action
+beside the expert's decision (what a DAgger round labels it with), and :func:`disagreement` sums where
+they differ by the expert's mode.
 """
 
 from __future__ import annotations
@@ -32,6 +37,8 @@ class TraceStep:
     extra: dict[str, Any] = field(default_factory=dict)
     path: tuple[tuple[float, float], ...] = ()
     """The first vertices of the map path in the world frame [m] (empty without a path or floor map)."""
+    flown: tuple[float, ...] | None = None
+    """The action flown when a policy flew the episode (the expert only shadowed it), else None."""
 
     def line(self) -> str:
         """The step as one line of text."""
@@ -39,24 +46,32 @@ class TraceStep:
         path = " ".join(f"({x:.2f},{y:.2f})" for x, y in self.path)
         x, y, z = self.position
         action = " ".join(f"{a:+.2f}" for a in self.action)
+        flown = "" if self.flown is None else " flown=[" + " ".join(f"{a:+.2f}" for a in self.flown) + "]"
         return (
             f"{self.step:4d} pos=({x:6.2f},{y:6.2f},{z:4.2f}) yaw={self.yaw_deg:5.0f} {self.mode:9s} "
-            f"a=[{action}] band={self.band} margin={self.margin:.2f} {extra}" + (f" path={path}" if path else "")
+            f"a=[{action}]{flown} band={self.band} margin={self.margin:.2f} {extra}" + (f" path={path}" if path else "")
         )
 
 
 def trace_episode(
-    env: Any, expert: FalterExpert, seed: int, path_vertices: int = 4
+    env: Any, expert: FalterExpert, seed: int, path_vertices: int = 4, policy: Any = None
 ) -> tuple[list[TraceStep], dict[str, Any]]:
     """Fly one episode of ``env`` (a single falter_gym env) from ``reset(seed=seed)`` with ``expert``, as its
-    ``predict`` does; returns every step's :class:`TraceStep` and the last ``info``."""
+    ``predict`` does, or with ``policy`` (SB3's ``predict``, deterministic) while the expert plans alongside;
+    returns every step's :class:`TraceStep` and the last ``info``."""
     obs, info = env.reset(seed=seed)
     memory = expert.new_memory(0)
     steps: list[TraceStep] = []
     done = False
+    pstate, start = None, np.array([True])
     while not done:
         result = expert.plan(obs["depth"], obs["state"], memory)
-        obs, _, terminated, truncated, info = env.step(result.action)
+        flown = None
+        if policy is not None:
+            act, pstate = policy.predict(obs, state=pstate, episode_start=start, deterministic=True)
+            start = np.array([False])
+            flown = np.asarray(act, np.float32).reshape(-1)
+        obs, _, terminated, truncated, info = env.step(result.action if flown is None else flown)
         done = terminated or truncated
         path: tuple[tuple[float, float], ...] = ()
         offset = memory.world_offset()
@@ -74,9 +89,37 @@ def trace_episode(
                 memory.margin,
                 dict(result.extra),
                 path,
+                None if flown is None else tuple(float(a) for a in flown),
             )
         )
     return steps, info
+
+
+@dataclass(frozen=True)
+class ModeDisagreement:
+    """The steps of a shadowed episode in one expert mode and how far the flown actions were from the
+    expert's there: mean absolute difference per action dimension (forward, left, up, yaw; of [-1, 1])."""
+
+    mode: str
+    steps: int
+    share: float
+    mean_abs: tuple[float, float, float, float]
+
+    def line(self) -> str:
+        diffs = " ".join(f"{d:.2f}" for d in self.mean_abs)
+        return f"{self.mode:9s} {self.steps:6d} steps ({self.share:5.1%})  |flown - expert| = [{diffs}]"
+
+
+def disagreement(steps: list[TraceStep]) -> list[ModeDisagreement]:
+    """Per expert mode, most steps first, over the steps that a policy flew (``flown`` set)."""
+    shadowed = [s for s in steps if s.flown is not None]
+    modes = sorted({s.mode for s in shadowed}, key=lambda m: (-sum(s.mode == m for s in shadowed), m))
+    out = []
+    for m in modes:
+        diff = np.array([np.abs(np.subtract(s.flown, s.action)) for s in shadowed if s.mode == m])
+        mean = diff.mean(axis=0)
+        out.append(ModeDisagreement(m, len(diff), len(diff) / len(shadowed), (mean[0], mean[1], mean[2], mean[3])))
+    return out
 
 
 def nearest_primitives(prims: Primitives, position: np.ndarray, count: int = 3) -> list[tuple[float, str, int]]:
