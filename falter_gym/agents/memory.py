@@ -105,7 +105,7 @@ def egocentric_image(
     dwell: np.ndarray | None = None,
 ) -> np.ndarray:
     """The memory around the copter at odometry ``position`` (2,) [m], heading ``yaw`` [rad], as a
-    ``(len(band_order), size, size)`` uint8 image (layout in the module docstring; nearest cell per pixel).
+    ``(len(band_order) [+ 1 with dwell], size, size)`` uint8 image (layout in the module docstring; nearest cell per pixel).
     ``min_hits``: points per cell before it counts as occupied (the expert's ``map_min_hits``). With
     ``dwell`` (frames spent per cell of ``omap``'s grid) the trail channel follows, last."""
     res = omap.resolution
@@ -202,8 +202,13 @@ class MemoryMapper:
     def bands(self) -> int:
         return len(self.band_order)
 
+    @property
+    def channels(self) -> int:
+        """The image's channels: the bands, then the trail if any."""
+        return self.bands + int(self.trail)
+
     def space(self) -> spaces.Box:
-        return map_space(self.bands + int(self.trail), self.size)
+        return map_space(self.channels, self.size)
 
     def new_memory(self, env_index: int) -> MapMemory:
         return MapMemory(self.expert.new_memory(env_index))
@@ -222,7 +227,7 @@ class MemoryMapper:
         start = np.asarray(episode_start, bool).reshape(-1)
         if memories is None or len(memories) != n:  # fresh memories: every env starts an episode now
             memories, start = [self.new_memory(i) for i in range(n)], np.zeros(n, bool)
-        out = np.empty((n, self.space().shape[0], self.size, self.size), np.uint8)
+        out = np.empty((n, self.channels, self.size, self.size), np.uint8)
         for i in range(n):
             if start[i]:
                 memories[i] = self.new_memory(i)
