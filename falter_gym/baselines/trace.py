@@ -14,6 +14,7 @@ they differ by the expert's mode.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -113,9 +114,9 @@ class ModeDisagreement:
 def disagreement(steps: list[TraceStep]) -> list[ModeDisagreement]:
     """Per expert mode, most steps first, over the steps that a policy flew (``flown`` set)."""
     shadowed = [s for s in steps if s.flown is not None]
-    modes = sorted({s.mode for s in shadowed}, key=lambda m: (-sum(s.mode == m for s in shadowed), m))
+    counts = Counter(s.mode for s in shadowed)
     out = []
-    for m in modes:
+    for m in sorted(counts, key=lambda m: (-counts[m], m)):
         diff = np.array([np.abs(np.subtract(s.flown, s.action)) for s in shadowed if s.mode == m])
         mean = diff.mean(axis=0)
         out.append(ModeDisagreement(m, len(diff), len(diff) / len(shadowed), (mean[0], mean[1], mean[2], mean[3])))
