@@ -459,3 +459,71 @@ def test_weight_average_is_the_moving_average_of_the_steps_and_leaves_the_fit_al
     env.close()
     with pytest.raises(ConfigError, match="ema_decay"):
         imitate_cfg(tmp_path, ema_decay=1.0)
+
+
+def test_laplace_likelihood_is_hand_computed_and_fits_the_median_where_the_gaussian_fits_the_mean(
+    tmp_path: Path,
+) -> None:
+    """loss laplace: log-density -sum(|a - m| / s + log(2 s)) of the policy's mean m and std s (hand-computed);
+    fitted on one observation followed by forward 1.0 in 70 % of the samples and -1.0 in 30 %, the
+    Gaussian's mean goes to their mean (0.4), the Laplace's to their median (1.0, the more frequent mode)."""
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from falter_gym.agents.imitate import action_likelihood, bc_step, fit_optimizer, train_config_of
+    from falter_gym.agents.train import build_model
+
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    obs, _ = env.reset(seed=3)
+    env.close()
+    actions = torch.zeros((20, 4))
+    actions[:14, 0], actions[14:, 0] = 1.0, -1.0
+    means = {}
+    for loss in ("gaussian", "laplace"):
+        torch.manual_seed(0)
+        cfg = imitate_cfg(tmp_path, loss=loss, learning_rate=1e-2, weight_decay=0.0)
+        model = build_model(train_config_of(cfg), DummyVecEnv([lambda: evaluation.make_env(EnvSpec(**HALL_ENV))]))
+        policy = model.policy
+        batch = {k: torch.as_tensor(np.repeat(v[None], len(actions), 0)) for k, v in obs.items()}
+        if loss == "laplace":  # the hand-computed density, at the untrained weights
+            dist = policy.get_distribution(batch).distribution
+            m, s = dist.mean.detach(), dist.stddev.detach()
+            want = -(torch.abs(actions - m) / s + torch.log(2 * s)).sum(-1)
+            got = action_likelihood(policy.get_distribution(batch), "laplace").log_prob(actions).detach()
+            torch.testing.assert_close(got, want)
+        optimizer = fit_optimizer(policy, cfg)
+        for _ in range(400):
+            bc_step(policy, optimizer, batch, actions, 0.0, loss)
+        with torch.no_grad():
+            means[loss] = float(policy.get_distribution(batch).distribution.mean[0, 0])
+    assert means["gaussian"] == pytest.approx(0.4, abs=0.05)
+    assert means["laplace"] == pytest.approx(1.0, abs=0.05)
+    with pytest.raises(ValueError, match="allowed values: gaussian, laplace"):
+        action_likelihood(None, "l1")
+    with pytest.raises(ConfigError, match="action_bins"):
+        imitate_cfg(tmp_path, loss="laplace", policy={**SMALL_NET, "action_bins": 5})
+    with pytest.raises(ConfigError, match="loss"):
+        imitate_cfg(tmp_path, loss="l1")
+
+
+def test_laplace_run_selects_epochs_by_the_absolute_error_and_logs_both_errors(tmp_path: Path) -> None:
+    """A BC run with loss laplace: its epochs' held-out errors are absolute errors (the kept epoch the lowest of
+    them), and its log holds the saved model's squared and absolute errors, as action_error computes them."""
+    from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET
+    from falter_gym.agents.evaluation import split_seeds
+    from falter_gym.agents.imitate import action_error, collect_parallel
+
+    path = imitate(imitate_cfg(tmp_path, name="lap", loss="laplace", epochs=4))
+    log = json.loads(path.with_name("imitation_log.json").read_text())[0]
+    cfg = imitate_cfg(tmp_path)
+    validation, _ = collect_parallel(
+        cfg, split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET), 1.0, None, 1
+    )
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    model = SB3Policy.load(path, env)
+    env.close()
+    squared = action_error(model.model, model.normalizer, validation)
+    absolute = action_error(model.model, model.normalizer, validation, absolute=True)
+    assert log["val_error"] == pytest.approx(squared, abs=0)
+    assert log["val_abs_error"] == pytest.approx(absolute, abs=0)
+    assert absolute == pytest.approx(min(log["epoch_val_error"]), abs=0) and squared != absolute

@@ -15,6 +15,8 @@ from falter_gym.config import ConfigError, build, load_yaml, merge, nested, para
 ALGOS = ("ppo", "sac", "td3")
 VEC_ENVS = ("subproc", "inline", "grouped", "spin", "dummy")
 IMITATION_METHODS = ("bc", "dagger")
+#: ``loss`` values of ``falter imitate``: the likelihood the policy's actions are fitted by.
+IMITATION_LOSSES = ("gaussian", "laplace")
 SPLITS = ("train", "test")
 #: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
 SPLIT_FIRST_SEED = {"train": 0, "test": 1_000_000}
@@ -207,10 +209,20 @@ class ImitateConfig:
     )
     batch_size: int = param(256, "minibatch size", low=2)
     learning_rate: float = param(3e-4, "Adam learning rate", low=0.0)
+    loss: str = param(
+        "gaussian",
+        "the likelihood of the expert's actions that BC maximises: gaussian (the policy's own diagonal Gaussian: "
+        "its mean fits the expert's conditional mean, between two of the expert's modes where one observation "
+        "is followed by either) or laplace (the same mean and std read as a Laplace's location and scale: the "
+        "mean fits the conditional median, the more frequent mode); continuous actions only (action_bins 0)",
+        choices=IMITATION_LOSSES,
+    )
     ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)
     weight_decay: float = param(1e-4, "AdamW weight decay", low=0.0)
     select_best_epoch: bool = param(
-        True, "keep the epoch with the lowest held-out action error (needs validation_episodes > 0)"
+        True,
+        "keep the epoch with the lowest held-out action error, the loss's own (squared for gaussian, absolute for "
+        "laplace; needs validation_episodes > 0)",
     )
     ema_decay: float = param(
         0.0,
@@ -242,6 +254,11 @@ class ImitateConfig:
     )
 
     def __post_init__(self) -> None:
+        if self.loss == "laplace" and self.policy.action_bins:
+            raise ValueError(
+                f"loss laplace fits continuous actions; policy.action_bins {self.policy.action_bins} makes them "
+                "categorical: allowed: loss gaussian (the categoricals' own likelihood) or action_bins 0"
+            )
         if self.select_rollouts and (self.method != "dagger" or not self.rounds):
             raise ValueError(
                 f"select_rollouts {self.select_rollouts} needs method dagger with rounds >= 1 (got method "

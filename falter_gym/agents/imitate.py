@@ -2,6 +2,7 @@
 (the ``imitation`` library pins gymnasium 0.29 / SB3 2.2 and cannot be installed beside SB3 2.x here).
 
 - **BC**: maximum likelihood of the expert's actions under the PPO policy's Gaussian (or, with
+  ``loss: laplace``, a Laplace of the same mean and scale, whose mean fits the median instead; with
   ``policy.action_bins``, its categoricals over binned set-points: :mod:`falter_gym.agents.discrete`),
   on expert episodes from training worlds (saved as a reusable dataset ``.npz``).
 - **DAgger** (Ross et al. 2011): after round 0 (BC), each round flies episodes where the expert acts
@@ -218,19 +219,39 @@ def fit_optimizer(policy: Any, cfg: ImitateConfig) -> torch.optim.Optimizer:
     return torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
 
 
+def action_likelihood(dist: Any, loss: str = "gaussian") -> torch.distributions.Distribution | Any:
+    """What BC maximises the likelihood under: the SB3 action distribution ``dist`` itself (``gaussian``;
+    binned actions: its categoricals), or (``laplace``) the Laplace of its Gaussian's mean and std as
+    location and scale, per action dimension, whose maximum-likelihood location is the median of the
+    expert's actions rather than their mean. Either has ``log_prob(actions)`` and ``entropy()`` per sample
+    (summed over the action dimensions)."""
+    if loss == "gaussian":
+        return dist
+    if loss != "laplace":
+        raise ValueError(f"loss {loss!r}: allowed values: gaussian, laplace")
+    normal = dist.distribution
+    return torch.distributions.Independent(torch.distributions.Laplace(normal.mean, normal.stddev), 1)
+
+
 def bc_step(
-    policy: Any, optimizer: torch.optim.Optimizer, obs: dict, actions: torch.Tensor, ent_weight: float
+    policy: Any,
+    optimizer: torch.optim.Optimizer,
+    obs: dict,
+    actions: torch.Tensor,
+    ent_weight: float,
+    loss: str = "gaussian",
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
-    expert's ``actions`` minus ``ent_weight`` x entropy, gradients clipped to norm 1. Returns the loss."""
-    dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
+    expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
+    gradients clipped to norm 1. Returns the loss."""
+    dist = action_likelihood(policy.get_distribution(obs), loss)  # the actor only: the loss has no value term
     log_prob, entropy = dist.log_prob(actions), dist.entropy()
-    loss = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
+    total = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
     optimizer.zero_grad()
-    loss.backward()
+    total.backward()
     torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
     optimizer.step()
-    return float(loss.detach())
+    return float(total.detach())
 
 
 def weight_average(policy: Any, decay: float) -> AveragedModel | None:
@@ -261,14 +282,18 @@ def averaged_weights(policy: Any, average: AveragedModel | None) -> Iterator[Non
         policy.load_state_dict(own)
 
 
-def _held_out_error(
+def _held_out_errors(
     model: BaseAlgorithm, norm: VecNormalize, validation: Dataset | None, average: AveragedModel | None
-) -> float | None:
-    """The action error on ``validation`` of the weights a run saves (their average, if any)."""
+) -> dict[str, float | None]:
+    """The squared (``val_error``) and absolute (``val_abs_error``) action errors on ``validation`` of the
+    weights a run saves (their average, if any)."""
     if validation is None:
-        return None
+        return {"val_error": None, "val_abs_error": None}
     with averaged_weights(model.policy, average):
-        return action_error(model, norm, validation)
+        return {
+            "val_error": action_error(model, norm, validation),
+            "val_abs_error": action_error(model, norm, validation, absolute=True),
+        }
 
 
 def _save_run_model(model: BaseAlgorithm, norm: VecNormalize, path: Path, average: AveragedModel | None) -> None:
@@ -288,8 +313,9 @@ def bc_fit(
     epochs: int | None = None,
     average: AveragedModel | None = None,
 ) -> tuple[list[float], list[float]]:
-    """Maximise the policy's log-likelihood of the expert actions (plus an entropy bonus, AdamW weight
-    decay) for ``epochs`` (default ``cfg.epochs``); returns every epoch's mean loss and held-out action error. With
+    """Maximise the policy's log-likelihood of the expert actions (``cfg.loss``: :func:`action_likelihood`;
+    plus an entropy bonus, AdamW weight decay) for ``epochs`` (default ``cfg.epochs``); returns every epoch's
+    mean loss and held-out action error (squared, absolute for the laplace loss). With
     ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
     error are kept (early stopping on the imitation's own validation worlds). With ``average``
     (:func:`weight_average`) it is updated after every minibatch step, the held-out error is the averaged
@@ -307,14 +333,14 @@ def bc_fit(
             idx = order[start : start + cfg.batch_size]
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
             actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
-            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
+            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss)
             if average is not None:
                 average.update_parameters(policy)
             batches += 1
         losses.append(total / max(batches, 1))
         if validation is not None and len(validation):
             with averaged_weights(policy, average):
-                errors.append(action_error(model, norm, validation))
+                errors.append(action_error(model, norm, validation, absolute=cfg.loss == "laplace"))
             if errors[-1] < best[0]:
                 best = (errors[-1], copy.deepcopy(policy.state_dict()), _average_state(average))
     if errors and cfg.select_best_epoch:
@@ -326,9 +352,11 @@ def bc_fit(
     return losses, errors
 
 
-def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024) -> float:
-    """Mean squared error between the policy's deterministic actions (clipped to [-1, 1]) and the
-    expert's, over ``data``."""
+def action_error(
+    model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, batch: int = 1024, absolute: bool = False
+) -> float:
+    """Mean squared (``absolute``: absolute) error between the policy's deterministic actions (clipped to
+    [-1, 1]) and the expert's, over ``data`` and the action dimensions."""
     if len(data) == 0:
         return float("nan")
     policy = model.policy
@@ -339,7 +367,8 @@ def action_error(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset,
             idx = np.arange(start, min(start + batch, len(data)))
             obs = obs_tensors(data, idx, norm, policy.device, _stack_of(model, data))
             act = _continuous(model, policy._predict(obs, deterministic=True).cpu().numpy())
-            errs.append(((np.clip(act, -1.0, 1.0) - data.action[idx]) ** 2).sum())
+            diff = np.clip(act, -1.0, 1.0) - data.action[idx]
+            errs.append((np.abs(diff) if absolute else diff**2).sum())
     return float(np.sum(errs) / data.action.size)
 
 
@@ -434,7 +463,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     train0 = time.perf_counter()
     losses, errors = bc_fit(model, norm, data, cfg, rng, validation, average=average)
     train_time = time.perf_counter() - train0
-    log[0].update(loss=losses, epoch_val_error=errors, val_error=_held_out_error(model, norm, validation, average))
+    log[0].update(loss=losses, epoch_val_error=errors, **_held_out_errors(model, norm, validation, average))
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
     kept = out / "rounds"
@@ -459,7 +488,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         train_time += time.perf_counter() - train0
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
-             "epoch_val_error": errors, "val_error": _held_out_error(model, norm, validation, average)}
+             "epoch_val_error": errors, **_held_out_errors(model, norm, validation, average)}
         )  # fmt: skip
 
     data.save(out / "dataset.npz")
