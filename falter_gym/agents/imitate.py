@@ -219,7 +219,7 @@ def fit_optimizer(policy: Any, cfg: ImitateConfig) -> torch.optim.Optimizer:
     return torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
 
 
-def action_likelihood(dist: Any, loss: str = "gaussian") -> torch.distributions.Distribution | Any:
+def action_likelihood(dist: Any, loss: str = "gaussian") -> Any:
     """What BC maximises the likelihood under: the SB3 action distribution ``dist`` itself (``gaussian``;
     binned actions: its categoricals), or (``laplace``) the Laplace of its Gaussian's mean and std as
     location and scale, per action dimension, whose maximum-likelihood location is the median of the
