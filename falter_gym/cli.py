@@ -97,26 +97,35 @@ def cmd_expert(args: argparse.Namespace) -> int:
 
 
 def cmd_trace(args: argparse.Namespace) -> int:
-    """One episode of the expert, step by step: its decisions, and what it ended next to; with --policy
-    the policy flies and the expert shadows it."""
+    """Episodes of the expert, step by step: its decisions, and what it ended next to; with --policy
+    the policy flies and the expert shadows it (the disagreement by mode over all the episodes)."""
     from falter_gym.agents.policies import load_policy
     from falter_gym.baselines import FalterExpert
     from falter_gym.baselines.trace import disagreement, nearest_primitives, trace_episode
 
+    if args.episodes < 1:
+        raise SystemExit(f"falter trace: --episodes {args.episodes}: allowed values: 1 or more")
     env = gym.make(args.env, config=args.config)
     policy = load_policy(args.policy, env) if args.policy is not None else None
-    steps, info = trace_episode(env, FalterExpert.from_env(env, args.preset), args.seed, policy=policy)
-    for s in steps:
-        if s.step % args.every == 0 or s.step == len(steps) - 1:
-            print(s.line())
-    end = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
-    print(f"end: {end} after {len(steps)} steps at {np.round(np.asarray(info['position']), 2).tolist()}")
+    expert = FalterExpert.from_env(env, args.preset)
+    shadowed = []
+    for seed in range(args.seed, args.seed + args.episodes):
+        steps, info = trace_episode(env, expert, seed, policy=policy)
+        shadowed += steps
+        if args.episodes > 1:
+            print(f"episode {seed}")
+        for s in steps:
+            if s.step % args.every == 0 or s.step == len(steps) - 1:
+                print(s.line())
+        end = "success" if info["is_success"] else "collision" if info["collision"] else "timeout"
+        print(f"end: {end} after {len(steps)} steps at {np.round(np.asarray(info['position']), 2).tolist()}")
+        for dist, kind, ident in nearest_primitives(env.unwrapped.world.primitives, np.asarray(info["position"])):
+            print(f"  {dist:.3f} m from a {kind} (obstacle {ident})")
     if policy is not None:
-        print(f"{args.policy} flew; the expert's mode and its distance from the expert's action there:")
-        for row in disagreement(steps):
+        over = f" over {args.episodes} episodes ({len(shadowed)} steps)" if args.episodes > 1 else ""
+        print(f"{args.policy} flew; the expert's mode and its distance from the expert's action there{over}:")
+        for row in disagreement(shadowed):
             print("  " + row.line())
-    for dist, kind, ident in nearest_primitives(env.unwrapped.world.primitives, np.asarray(info["position"])):
-        print(f"  {dist:.3f} m from a {kind} (obstacle {ident})")
     env.close()
     return 0
 
@@ -140,12 +149,15 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--video", default=None, help="save the first episode as this .mp4 (chase view + map inset)")
     ex.add_argument("--workers", type=int, default=1, help="evaluation processes")
     ex.set_defaults(func=cmd_expert)
-    tr = sub.add_parser("trace", help="one episode of the FALTER expert step by step (mode, band, path; what it hit)")
-    tr.add_argument("seed", type=int, help="the episode's seed (held-out split from 10^6, validation from 1.5*10^6)")
+    tr = sub.add_parser("trace", help="episodes of the FALTER expert step by step (mode, band, path; what it hit)")
+    tr.add_argument(
+        "seed", type=int, help="the (first) episode's seed (held-out split from 10^6, validation from 1.5*10^6)"
+    )
     tr.add_argument("--env", default="falter_gym/Rooms-v0", choices=sorted(falter_gym.ENV_IDS))
     tr.add_argument("--config", default="default", help="env preset or YAML path")
     tr.add_argument("--preset", default="default", help="expert preset (configs/expert: default, thesis) or YAML")
     tr.add_argument("--every", type=int, default=1, help="print every N-th step (and the last)")
+    tr.add_argument("--episodes", type=int, default=1, help="episodes of seeds SEED, SEED+1, ...")
     tr.add_argument(
         "--policy",
         default=None,

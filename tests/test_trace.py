@@ -102,12 +102,21 @@ def test_disagreement_by_mode_is_hand_computed() -> None:
             step("brake", (0.0, 0.0, 0.0, 0.5), (0.0, 0.0, 0.0, -0.5)),
             step("map", (0.5, 0.0, 0.0, 0.0), (0.5, 0.0, 0.0, 0.0)),
             step("climb", (0.0, 0.0, 1.0, 0.0), None),
+            step("climb", (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, -0.2, 0.0)),
+            step("climb", (0.0, 0.0, -0.5, 0.0), (0.0, 0.0, -0.1, 0.0)),
+            step("climb", (0.0, 0.0, 0.05, 0.0), (0.0, 0.0, 0.3, 0.0)),
         ]
     )
-    assert [(r.mode, r.steps) for r in rows] == [("map", 2), ("brake", 1)]
-    assert rows[0].share == pytest.approx(2 / 3) and rows[0].mean_abs == pytest.approx((0.5, 0.0, 0.0, 0.0))
-    assert rows[1].mean_abs == pytest.approx((0.0, 0.0, 0.0, 1.0))
-    assert "map" in rows[0].line() and "66.7%" in rows[0].line()
+    assert [(r.mode, r.steps) for r in rows] == [("climb", 3), ("map", 2), ("brake", 1)]
+    climb, map_, brake = rows
+    assert map_.share == pytest.approx(2 / 6) and map_.mean_abs == pytest.approx((0.5, 0.0, 0.0, 0.0))
+    assert brake.mean_abs == pytest.approx((0.0, 0.0, 0.0, 1.0))
+    assert "map" in map_.line() and "33.3%" in map_.line()
+    # Up commands: +1.0 flown -0.2 (opposite), -0.5 flown -0.1 (same sign), 0.05 (below UP_COMMAND_MIN: not counted).
+    assert climb.mean_abs == pytest.approx((0.0, 0.0, (1.2 + 0.4 + 0.25) / 3, 0.0))
+    assert (climb.up_steps, climb.up_agreement) == (2, pytest.approx(0.5))
+    assert "up sign as the expert's in 50% of 2" in climb.line()
+    assert map_.up_steps == 0 and np.isnan(map_.up_agreement) and "up sign" not in map_.line()
 
 
 def test_trace_command_with_a_policy_prints_the_disagreement_by_mode(capsys) -> None:
@@ -117,3 +126,24 @@ def test_trace_command_with_a_policy_prints_the_disagreement_by_mode(capsys) -> 
     rows = re.findall(r"^  (\w+) +(\d+) steps \( *([0-9.]+)%\)  \|flown - expert\| = \[", out, flags=re.M)
     end = re.search(r"^end: \w+ after (\d+) steps", out, flags=re.M)
     assert rows and end and sum(int(n) for _, n, _ in rows) == int(end.group(1))
+
+
+def test_trace_command_over_several_episodes_sums_the_disagreement_over_them(capsys) -> None:
+    """--episodes 2: seeds SEED and SEED + 1, each traced as alone, and one disagreement over both; the
+    expert shadowing itself differs from itself nowhere, and its up commands agree with its own."""
+    assert main(["trace", "1000004", "--every", "1000", "--policy", "expert"]) == 0
+    alone = re.search(r"^end: \w+ after (\d+) steps", capsys.readouterr().out, flags=re.M)
+    assert main(["trace", "1000003", "--episodes", "2", "--every", "1000", "--policy", "expert"]) == 0
+    out = capsys.readouterr().out
+    assert re.findall(r"^episode (\d+)$", out, flags=re.M) == ["1000003", "1000004"]
+    ends = [int(n) for n in re.findall(r"^end: \w+ after (\d+) steps", out, flags=re.M)]
+    assert len(ends) == 2 and alone and ends[1] == int(alone.group(1))
+    assert f"over 2 episodes ({sum(ends)} steps)" in out
+    rows = re.findall(
+        r"^  (\w+) +(\d+) steps \( *[0-9.]+%\)  \|flown - expert\| = \[([0-9. ]+)\](.*)$", out, flags=re.M
+    )
+    assert sum(int(n) for _, n, _, _ in rows) == sum(ends)
+    assert all(set(d.split()) == {"0.00"} for _, _, d, _ in rows)
+    assert any("up sign" in up for *_, up in rows) and all("in 100% of" in up for *_, up in rows if up)
+    with pytest.raises(SystemExit, match="--episodes 0: allowed values: 1 or more"):
+        main(["trace", "1000003", "--episodes", "0"])

@@ -96,19 +96,28 @@ def trace_episode(
     return steps, info
 
 
+#: An up command smaller than this [of 1] counts as none in :attr:`ModeDisagreement.up_agreement`.
+UP_COMMAND_MIN = 0.1
+
+
 @dataclass(frozen=True)
 class ModeDisagreement:
-    """The steps of a shadowed episode in one expert mode and how far the flown actions were from the
-    expert's there: mean absolute difference per action dimension (forward, left, up, yaw; of [-1, 1])."""
+    """The steps of shadowed episodes in one expert mode and how far the flown actions were from the
+    expert's there: mean absolute difference per action dimension (forward, left, up, yaw; of [-1, 1]),
+    and of the ``up_steps`` where the expert commanded up or down (by more than ``UP_COMMAND_MIN``), the
+    share where the flown up command had the same sign (``up_agreement``; nan without such steps)."""
 
     mode: str
     steps: int
     share: float
     mean_abs: tuple[float, float, float, float]
+    up_steps: int = 0
+    up_agreement: float = float("nan")
 
     def line(self) -> str:
         diffs = " ".join(f"{d:.2f}" for d in self.mean_abs)
-        return f"{self.mode:9s} {self.steps:6d} steps ({self.share:5.1%})  |flown - expert| = [{diffs}]"
+        up = f"  up sign as the expert's in {self.up_agreement:.0%} of {self.up_steps}" if self.up_steps else ""
+        return f"{self.mode:9s} {self.steps:6d} steps ({self.share:5.1%})  |flown - expert| = [{diffs}]{up}"
 
 
 def disagreement(steps: list[TraceStep]) -> list[ModeDisagreement]:
@@ -117,9 +126,23 @@ def disagreement(steps: list[TraceStep]) -> list[ModeDisagreement]:
     counts = Counter(s.mode for s in shadowed)
     out = []
     for m in sorted(counts, key=lambda m: (-counts[m], m)):
-        diff = np.array([np.abs(np.subtract(s.flown, s.action)) for s in shadowed if s.mode == m])
-        mean = diff.mean(axis=0)
-        out.append(ModeDisagreement(m, len(diff), len(diff) / len(shadowed), (mean[0], mean[1], mean[2], mean[3])))
+        expert = np.array([s.action for s in shadowed if s.mode == m], float)
+        flown = np.array([s.flown for s in shadowed if s.mode == m], float)
+        mean = np.abs(flown - expert).mean(axis=0)
+        moving = np.abs(expert[:, 2]) > UP_COMMAND_MIN
+        agree = (
+            float(np.mean(np.sign(flown[moving, 2]) == np.sign(expert[moving, 2]))) if moving.any() else float("nan")
+        )
+        out.append(
+            ModeDisagreement(
+                m,
+                len(expert),
+                len(expert) / len(shadowed),
+                (mean[0], mean[1], mean[2], mean[3]),
+                int(moving.sum()),
+                agree,
+            )
+        )
     return out
 
 
