@@ -101,14 +101,14 @@ def cmd_trace(args: argparse.Namespace) -> int:
     the policy flies and the expert shadows it (the disagreement by mode over all the episodes)."""
     from falter_gym.agents.policies import load_policy
     from falter_gym.baselines import FalterExpert
-    from falter_gym.baselines.trace import disagreement, nearest_primitives, trace_episode
+    from falter_gym.baselines.trace import TraceStep, disagreement, nearest_primitives, trace_episode
 
     if args.episodes < 1:
         raise SystemExit(f"falter trace: --episodes {args.episodes}: allowed values: 1 or more")
     env = gym.make(args.env, config=args.config)
     policy = load_policy(args.policy, env) if args.policy is not None else None
     expert = FalterExpert.from_env(env, args.preset)
-    traced: list = []
+    traced: list[TraceStep] = []
     for seed in range(args.seed, args.seed + args.episodes):
         steps, info = trace_episode(env, expert, seed, policy=policy)
         traced += steps

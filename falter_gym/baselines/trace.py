@@ -111,8 +111,8 @@ class ModeDisagreement:
     steps: int
     share: float
     mean_abs: tuple[float, float, float, float]
-    up_steps: int = 0
-    up_agreement: float = float("nan")
+    up_steps: int
+    up_agreement: float
 
     def line(self) -> str:
         diffs = " ".join(f"{d:.2f}" for d in self.mean_abs)
