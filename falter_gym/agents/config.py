@@ -218,6 +218,14 @@ class ImitateConfig:
         choices=IMITATION_LOSSES,
     )
     ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)
+    augment_shift: int = param(
+        0,
+        "fitting only: each minibatch image (depth frame, memory map) moved by its own random offset of up to "
+        "this many pixels along each axis, edges repeated (falter_gym.agents.augment, DrQ's random shift): "
+        "against fitting the training worlds' look; held-out errors and rollouts see the images unshifted; 0: off",
+        low=0,
+        high=8,
+    )
     weight_decay: float = param(1e-4, "AdamW weight decay", low=0.0)
     select_best_epoch: bool = param(
         True,

@@ -35,6 +35,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
 from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 
+from falter_gym.agents.augment import random_shift
 from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
 from falter_gym.agents.discrete import binned_space, from_bins, space_bins, to_bins
 from falter_gym.agents.envs import make_env
@@ -191,8 +192,20 @@ def collect_parallel(
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
 
-def obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, device: torch.device, k: int = 1) -> dict:
-    """The policy's input for samples ``idx``: the state normalised, then (``k`` > 1) ``k`` steps stacked."""
+def obs_tensors(
+    data: Dataset,
+    idx: np.ndarray,
+    norm: VecNormalize | None,
+    device: torch.device,
+    k: int = 1,
+    shift: int = 0,
+    rng: np.random.Generator | None = None,
+) -> dict:
+    """The policy's input for samples ``idx``: the state normalised, then (``k`` > 1) ``k`` steps stacked;
+    with ``shift`` > 0 each image moved by a random offset of up to ``shift`` [px] drawn from ``rng``
+    (:func:`falter_gym.agents.augment.random_shift`)."""
+    if shift and rng is None:
+        raise ValueError(f"shift {shift} needs an rng to draw the offsets from")
     if k == 1:
         depth, state = data.depth[idx], data.state[idx]
         if norm is not None:
@@ -203,12 +216,11 @@ def obs_tensors(data: Dataset, idx: np.ndarray, norm: VecNormalize | None, devic
             m = data.state.shape[1]
             state = norm.normalize_obs({"state": state.reshape(-1, m)})["state"].reshape(len(idx), k, m)
             state = (state * valid[..., None]).reshape(len(idx), k * m)
-    out = {
-        "depth": torch.as_tensor(depth, device=device),
-        "state": torch.as_tensor(np.asarray(state, np.float32), device=device),
-    }
-    if data.map is not None:
-        out[MAP_KEY] = torch.as_tensor(data.map[idx], device=device)
+    images = {"depth": depth} | ({MAP_KEY: data.map[idx]} if data.map is not None else {})
+    if shift:
+        images = {key: random_shift(image, shift, rng) for key, image in images.items()}
+    out = {key: torch.as_tensor(np.ascontiguousarray(image), device=device) for key, image in images.items()}
+    out["state"] = torch.as_tensor(np.asarray(state, np.float32), device=device)
     return out
 
 
@@ -331,7 +343,7 @@ def bc_fit(
         total, batches = 0.0, 0
         for start in range(0, len(order), cfg.batch_size):
             idx = order[start : start + cfg.batch_size]
-            obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack)
+            obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack, cfg.augment_shift, rng)
             actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
             total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss)
             if average is not None:
