@@ -8,6 +8,9 @@ measured in the same run.
   ``channels_last: true``), one contiguous, stepped on the same minibatches alternately, batch by batch
   (a busy host's slow phases shift single passes by ~30 % here and hardly move the ratio): samples per
   second of each and the median over batches of the per-batch time ratio.
+* **Augmentation** (``augment_shift=2``): the random shift of one minibatch's images (the depth frame and
+  the memory map), as ``falter_gym.agents.augment.shifted`` slices them and as its per-pixel gather
+  reference does, alternately, beside the median minibatch step above.
 * **Collection**: one DAgger round's episodes (``imitate.collect``, beta 0.25, the shipped
   ``models/dagger_long_map`` as the learner, the expert labelling every step): per labelled step, with
   the memory image rendered once for the dataset and the learner (the default) and with the learner
@@ -34,6 +37,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from falter_gym.agents.augment import shifted, shifted_gather
 from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, load_run_config
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.imitate import (
@@ -74,6 +78,24 @@ def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[boo
             t0 = time.perf_counter()
             bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
             times[layout].append(time.perf_counter() - t0)
+    return times
+
+
+def shift_times(data: Dataset, batch: int, max_shift: int, batches: int) -> dict[str, list[float]]:
+    """Seconds to shift one minibatch's images (depth and map, each image its own random offset) by the
+    sliced implementation and by the gather reference, alternately, over ``batches`` minibatches."""
+    rng = np.random.default_rng(0)
+    times: dict[str, list[float]] = {"sliced": [], "gather": []}
+    for i in range(batches):
+        idx = rng.choice(len(data), batch, replace=False)
+        images = [data.depth[idx], data.map[idx]]
+        offsets = [rng.integers(-max_shift, max_shift + 1, size=(2, batch)) for _ in images]
+        for name in ("sliced", "gather") if i % 2 == 0 else ("gather", "sliced"):
+            shift = shifted if name == "sliced" else shifted_gather
+            t0 = time.perf_counter()
+            for image, (dy, dx) in zip(images, offsets, strict=True):
+                shift(image, dy, dx)
+            times[name].append(time.perf_counter() - t0)
     return times
 
 
@@ -134,6 +156,15 @@ def main() -> None:
     print(
         f"  contiguous / channels-last time per batch: median {statistics.median(ratios):.2f}x (IQR {q[0]:.2f}-{q[1]:.2f})"
     )
+
+    step = statistics.median(times_fit[True])
+    shifts = shift_times(data, n, 2, args.batches)
+    print(f"augmentation, augment_shift 2, {args.batches} minibatches of {n} (depth and memory map)")
+    for name, label in (("sliced", "sliced (augment.shifted)"), ("gather", "per-pixel gather reference")):
+        t = statistics.median(shifts[name])
+        print(f"  {label:32s} {t * 1e3:7.2f} ms per minibatch  ({t / step:.2f}x a fitting step)")
+    ratio = statistics.median([g / s for s, g in zip(shifts["sliced"], shifts["gather"], strict=True)])
+    print(f"  gather / sliced time per minibatch: median {ratio:.2f}x")
 
     torch.set_num_threads(1)  # as collect() runs in each worker
     seeds = list(range(SPLIT_FIRST_SEED["train"] + 10_000, SPLIT_FIRST_SEED["train"] + 10_000 + args.episodes))

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from falter_gym.agents.augment import random_shift, shifted
+from falter_gym.agents.augment import random_shift, shifted, shifted_gather
 from falter_gym.agents.config import EnvSpec
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.config import ConfigError
@@ -25,6 +25,17 @@ def test_shifted_moves_each_image_by_its_offset_and_repeats_the_edges() -> None:
     np.testing.assert_array_equal(out[1, 0], [[14, 15, 15, 15], [14, 15, 15, 15], [18, 19, 19, 19]])
     np.testing.assert_array_equal(out[:, 1], out[:, 0] + 100)
     np.testing.assert_array_equal(shifted(images, np.zeros(2, int), np.zeros(2, int)), images)
+    np.testing.assert_array_equal(shifted_gather(images, np.array([1, -1]), np.array([0, 2])), out)
+
+
+def test_shifted_equals_its_gather_reference_on_random_batches() -> None:
+    """The sliced implementation and the per-pixel gather give the same images, offsets up to 3 px, on
+    depth-like and map-like batches."""
+    rng = np.random.default_rng(1)
+    for shape in ((64, 1, 48, 64), (64, 3, 48, 48), (5, 2, 7, 9)):
+        images = rng.integers(0, 256, shape, dtype=np.uint8)
+        dy, dx = rng.integers(-3, 4, size=(2, shape[0]))
+        np.testing.assert_array_equal(shifted(images, dy, dx), shifted_gather(images, dy, dx))
 
 
 def test_random_shift_draws_every_offset_up_to_the_maximum_per_image_and_is_seeded() -> None:

@@ -36,7 +36,26 @@ def random_shift(images: np.ndarray, max_shift: int, rng: np.random.Generator) -
 def shifted(images: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
     """``images`` (``(batch, channels, height, width)``) with image ``b`` moved by ``dy[b]`` rows and
     ``dx[b]`` columns [px]: output pixel ``(y, x)`` is input pixel ``(y + dy[b], x + dx[b])``, the row and
-    column clamped to the image (edge pixels repeat)."""
+    column clamped to the image (edge pixels repeat). The batch is edge-padded once and each distinct
+    offset's images cropped from it as one slice (:func:`shifted_gather` gathers pixel by pixel instead:
+    the same images, slower: ``benchmarks/imitation_speed.py``)."""
+    dy, dx = np.asarray(dy, np.int64), np.asarray(dx, np.int64)
+    pad = int(max(np.abs(dy).max(initial=0), np.abs(dx).max(initial=0)))
+    if pad == 0:
+        return images.copy()
+    height, width = images.shape[2:]
+    padded = np.pad(images, ((0, 0), (0, 0), (pad, pad), (pad, pad)), mode="edge")
+    out = np.empty_like(images)
+    offsets, group = np.unique(np.stack([dy, dx], 1), axis=0, return_inverse=True)
+    for k, (oy, ox) in enumerate(offsets):
+        members = np.flatnonzero(group.ravel() == k)
+        out[members] = padded[members, :, pad + oy : pad + oy + height, pad + ox : pad + ox + width]
+    return out
+
+
+def shifted_gather(images: np.ndarray, dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """The reference of :func:`shifted`: the same images, by one gather of the clamped rows and columns of
+    every output pixel."""
     batch, channels, height, width = images.shape
     rows = np.clip(np.arange(height)[None, :] + np.asarray(dy)[:, None], 0, height - 1)  # (batch, height)
     cols = np.clip(np.arange(width)[None, :] + np.asarray(dx)[:, None], 0, width - 1)  # (batch, width)
