@@ -4,7 +4,8 @@
 # fitted on its training aggregate (92 % of the labels' signs) and a coin toss on test worlds (54 %).
 # Beside it the expert (the current default preset), on the same 100 held-out Rooms-v0 episodes as
 # configs/compare/session17.yaml and session21.yaml (whose committed results.json hold session 17's and
-# session 21's models per episode), training seed 0; the run's last model (round 12) is a row too. The
+# session 21's models per episode), training seed 0; the run's rollouts selected its last model (model
+# 12), so its model 11 (fitted before the last round and the last round's 5 epochs) is a row too. The
 # run is not shipped: train it first (README, "Session 22"), then `falter compare session22`; the
 # committed report (docs/results/session22/) is the README's block results-session22.
 name: session22
@@ -17,7 +18,7 @@ episodes: 100
 policies:
   - {name: expert, policy: expert}
   - {name: dagger long memory map one pass shifted images selected by its rollouts, policy: runs/dagger_map_shift/model.zip}
-  - {name: ... the shifted run's last model, policy: runs/dagger_map_shift/rounds/round12.zip}
+  - {name: ... the shifted run's model 11, policy: runs/dagger_map_shift/rounds/round11.zip}
 training_runs: [runs/dagger_map_shift]
 workers: 2
 videos: false

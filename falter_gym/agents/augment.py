@@ -6,6 +6,7 @@ samples of its own training aggregate and in 54 % of test-world steps). Shifting
 few pixels, independently per sample and minibatch, makes an exact pixel pattern useless to remember
 while leaving what matters to the action (where the free space is) nearly where it was. Only fitting
 sees shifted images; the held-out action errors, the rollouts and the saved model see them as they are.
+Measured (session 22, README): 2 px did not raise the memory-map DAgger's test success (0.60 against 0.61).
 
 There is no library routine for this here: torchvision's random crop draws one crop per batch, not per
 sample, and OpenCV's ``warpAffine`` works on one image at a time.

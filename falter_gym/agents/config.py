@@ -222,7 +222,7 @@ class ImitateConfig:
         0,
         "fitting only: each minibatch image (depth frame, memory map) moved by its own random offset of up to "
         "this many pixels along each axis, edges repeated (falter_gym.agents.augment, DrQ's random shift): "
-        "against fitting the training worlds' look; held-out errors and rollouts see the images unshifted; 0: off",
+        "against fitting exact pixel patterns; held-out errors and rollouts see the images unshifted; 0: off",
         low=0,
         high=8,
     )
