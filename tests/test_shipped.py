@@ -74,6 +74,7 @@ def test_every_compare_config_loads_and_names_policy_specs(path: Path) -> None:
         ("results-session20", "session20"),
         ("results-session21", "session21"),
         ("results-session22", "session22"),
+        ("results-session23", "session23"),
     ],
 )
 def test_readme_results_table_is_the_committed_compare_output(marker: str, report: str) -> None:
