@@ -1,4 +1,4 @@
-"""Subcommands ``falter train | imitate | evaluate | compare`` (registered by :mod:`falter_gym.cli`)."""
+"""Subcommands ``falter train | imitate | select | evaluate | compare`` (registered by :mod:`falter_gym.cli`)."""
 
 from __future__ import annotations
 
@@ -29,6 +29,19 @@ def cmd_imitate(args: argparse.Namespace) -> int:
     for r in json.loads(path.with_name("imitation_log.json").read_text()):
         print(f"round {r['round']}: beta {r['beta']:.2f}, {r['samples']} samples, held-out action MSE {r['val_error']}")
     print(f"model: {path}")
+    return 0
+
+
+def cmd_select(args: argparse.Namespace) -> int:
+    from falter_gym.agents.selection import VALIDATION_FILE, select_run
+
+    path = select_run(args.run, args.episodes, args.name, workers=args.workers)
+    result = json.loads(path.with_name(VALIDATION_FILE).read_text())
+    print(f"{args.run}: its kept models on {args.episodes} held-out episodes from seed {result['seeds'][0]}")
+    print(f"{'model':>5} {'success':>7} {'collision':>9} {'timeout':>7} {'SPL':>5}")
+    for m, s in result["models"].items():
+        print(f"{m:>5} {s['success']:>7.2f} {s['collision']:>9.2f} {s['timeout']:>7.2f} {s['spl']:>5.2f}")
+    print(f"selected: model {result['selected']} ({result['wall_time_s'] / 60:.1f} min); model: {path}")
     return 0
 
 
@@ -78,6 +91,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     im.add_argument("overrides", nargs="*", help=_OVERRIDES_HELP)
     im.add_argument("--workers", type=int, default=1, help="processes collecting expert-labelled episodes")
     im.set_defaults(func=cmd_imitate)
+
+    se = sub.add_parser(
+        "select", help="choose a finished DAgger run's model by its kept rounds' episodes on held-out worlds"
+    )
+    se.add_argument("run", help="run folder of a DAgger run that kept its rounds (select_rollouts or select_episodes)")
+    se.add_argument("--episodes", type=int, default=100, help="held-out episodes per kept model (select_episodes)")
+    se.add_argument("--name", required=True, help="the new run folder, beside the run, that holds the pick")
+    se.add_argument("--workers", type=int, default=1, help="evaluation processes")
+    se.set_defaults(func=cmd_select)
 
     ev = sub.add_parser("evaluate", help="evaluate one policy on held-out episodes (the code path of compare)")
     ev.add_argument(

@@ -249,6 +249,16 @@ class ImitateConfig:
         "succeeded most (the later on a tie; all kept under rounds/). 0: the final model, none kept",
         low=0,
     )
+    select_episodes: int = param(
+        0,
+        "DAgger model selection on held-out worlds: each learner select_rollouts would weigh (beta <= "
+        "select_max_beta, and the final model) flies this many episodes of the test split from offset "
+        "TRAINING_EVAL_OFFSET (500000: the worlds falter train's EvalCallback watches, never the reported ones) "
+        "to the env's own step limit, and model.zip becomes the one that succeeded most (then fewer collisions, "
+        "then the later model; validation.json; all kept under rounds/). Decides over select_rollouts when both "
+        "are set. 0: off",
+        low=0,
+    )
     select_max_beta: float = param(
         0.05, "select_rollouts: only learners whose rollouts the expert flew this share of at most", low=0.0, high=1.0
     )
@@ -267,11 +277,12 @@ class ImitateConfig:
                 f"loss laplace fits continuous actions; policy.action_bins {self.policy.action_bins} makes them "
                 "categorical: allowed: loss gaussian (the categoricals' own likelihood) or action_bins 0"
             )
-        if self.select_rollouts and (self.method != "dagger" or not self.rounds):
-            raise ValueError(
-                f"select_rollouts {self.select_rollouts} needs method dagger with rounds >= 1 (got method "
-                f"{self.method!r}, rounds {self.rounds}); allowed: 0 for bc"
-            )
+        for key in ("select_rollouts", "select_episodes"):
+            if getattr(self, key) and (self.method != "dagger" or not self.rounds):
+                raise ValueError(
+                    f"{key} {getattr(self, key)} needs method dagger with rounds >= 1 (got method "
+                    f"{self.method!r}, rounds {self.rounds}); allowed: 0 for bc"
+                )
 
 
 @dataclass(frozen=True)

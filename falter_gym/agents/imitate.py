@@ -9,8 +9,9 @@
   with probability beta_r = beta0 * beta_decay^(r-1) and the learner otherwise; every visited state is
   labelled with the expert's action and added to the dataset; the policy is retrained on the aggregate.
 - **Weight average** (``ema_decay``): an exponential moving average of the weights over every minibatch
-  step flies the rounds and is saved; **model selection** (``select_rollouts``): ``model.zip`` is the
-  round's learner whose own rollouts succeeded most.
+  step flies the rounds and is saved; **model selection** (``select_rollouts``, ``select_episodes``:
+  :mod:`falter_gym.agents.selection`): ``model.zip`` is the round's learner whose own rollouts, or whose
+  episodes on held-out worlds, succeeded most.
 
 The result is an SB3 PPO model (``model.zip`` + ``model_vecnormalize.pkl``) that ``falter evaluate``
 scores and ``falter train`` fine-tunes (``init_from``).
@@ -42,9 +43,17 @@ from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
 from falter_gym.agents.policies import SB3Policy, vecnormalize_path
+from falter_gym.agents.selection import (
+    KEPT_DIR,
+    VALIDATION_FILE,
+    candidates,
+    install_model,
+    kept_model,
+    validate_models,
+)
 from falter_gym.agents.stacking import stack_dataset, stacked_space
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
-from falter_gym.config import atomic_write_bytes, atomic_write_text, save_yaml
+from falter_gym.config import atomic_write_text, save_yaml
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
 #: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory).
@@ -478,18 +487,18 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     log[0].update(loss=losses, epoch_val_error=errors, **_held_out_errors(model, norm, validation, average))
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
-    kept = out / "rounds"
-    if cfg.select_rollouts:
+    kept, keep = out / KEPT_DIR, bool(cfg.select_rollouts or cfg.select_episodes)
+    if keep:
         kept.mkdir(exist_ok=True)
     for r in range(1, rounds + 1):
         beta = cfg.beta0 * cfg.beta_decay ** (r - 1)
-        learner = (kept / f"round{r - 1}.zip") if cfg.select_rollouts else (out / f".learner_round{r}.zip")
+        learner = kept_model(kept, r - 1) if keep else (out / f".learner_round{r}.zip")
         _save_run_model(model, norm, learner, average)
         first = base + r * ROUND_STRIDE
         new, stats = collect_parallel(
             cfg, list(range(first, first + cfg.episodes_per_round)), beta, str(learner), workers
         )
-        if not cfg.select_rollouts:
+        if not keep:
             learner.unlink()
             vecnormalize_path(learner).unlink()
         data = Dataset.join([data, new])
@@ -505,19 +514,24 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
 
     data.save(out / "dataset.npz")
     selected = None
-    if cfg.select_rollouts:
-        last = kept / f"round{rounds}.zip"
+    if keep:
+        last = kept_model(kept, rounds)
         _save_run_model(model, norm, last, average)
+        models = candidates(log, cfg.select_max_beta)
+    if cfg.select_rollouts:
         first = base + (rounds + 1) * ROUND_STRIDE
         _, stats = collect_parallel(cfg, list(range(first, first + cfg.select_rollouts)), 0.0, str(last), workers)
-        flown = [(e["round"] - 1, e["beta"], e["episodes"]) for e in log[1:]] + [(rounds, 0.0, stats)]
-        successes = {m: float(np.mean([x["success"] for x in eps])) for m, b, eps in flown if b <= cfg.select_max_beta}
+        flown = {e["round"] - 1: e["episodes"] for e in log[1:]} | {rounds: stats}
+        successes = {m: float(np.mean([x["success"] for x in flown[m]])) for m in models}
         selected = max(successes, key=lambda m: (successes[m], m))  # the later model on a tie
         selection = {"success": successes, "selected": selected, "final_rollouts": stats}
         atomic_write_text(out / "selection.json", json.dumps(selection, indent=2))
-        chosen = kept / f"round{selected}.zip"  # (its files as written, the normaliser of its own rollouts)
-        atomic_write_bytes(out / "model.zip", chosen.read_bytes())
-        atomic_write_bytes(out / "model_vecnormalize.pkl", vecnormalize_path(chosen).read_bytes())
+    if cfg.select_episodes:
+        validation = validate_models(kept, models, cfg.env, cfg.select_episodes, workers)
+        atomic_write_text(out / VALIDATION_FILE, json.dumps(validation, indent=2))
+        selected = validation["selected"]
+    if keep:
+        install_model(kept_model(kept, selected), out)  # its files as written, the normaliser of its own rollouts
     else:
         _save_run_model(model, norm, out / "model.zip", average)
     norm.close()
