@@ -258,7 +258,15 @@ def test_compare_writes_consistent_report(tmp_path: Path) -> None:
         )
     assert report["policies"]["expert"]["summary"]["success"]["mean"] == 1.0
     table = (out / "results.md").read_text()
-    assert table.count("\n| ") == 4 and "| expert | 1.00 [1.00, 1.00]" in table
+    assert table.count("\n| ") == 6 and "| expert | 1.00 [1.00, 1.00]" in table
+    # Paired successes on the same 2 seeds: the expert succeeds in both, random in neither; random's
+    # other seed (position 1) has no expert counterpart, its episodes are kept per episode.
+    assert report["paired"] == [
+        {"a": "expert", "b": "random", "seed": 0, "both": 0, "only_a": 2, "only_b": 0, "neither": 0}
+    ]
+    assert "| expert | random | 1 | 0 | 2 | 0 | 0 |" in table
+    other = report["policies"]["random"]["other_seed_episodes"]
+    assert [o["policy"] for o in other] == ["random"] and other[0]["collision"] == [True, True]
     q = report["policies"]["random"]["over_training_seeds"]
     assert q["runs"] == 2 and q["collision"]["iqm"] == 1.0 and "IQM SPL" in table
     assert q["collision"]["per_seed"] == [1.0, 1.0] and q["success"]["per_seed"] == [0.0, 0.0]

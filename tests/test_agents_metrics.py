@@ -12,6 +12,7 @@ from falter_gym.agents.metrics import (
     bootstrap_ci,
     iqm,
     iqm_ci,
+    paired_successes,
     soft_spl,
     spl,
     summarise,
@@ -98,3 +99,12 @@ def test_surface_distance_to_box_and_cylinder() -> None:
     rot.add_box((0.0, 0.0, 1.0), (1.0, 0.5, 1.0), Kind.BOX, math.pi / 2, 0)
     np.testing.assert_allclose(surface_distance(np.array([[0.0, 2.0, 1.0]]), rot), [1.0], atol=1e-12)
     np.testing.assert_allclose(surface_distance(pts[:1], prims, skip=(Kind.BOX,)), [2.75], atol=1e-12)
+
+
+def test_paired_successes_hand_counted() -> None:
+    """a = T T F F T, b = T F T F F: both in episode 0, only a in 1 and 4, only b in 2, neither in 3."""
+    a, b = [True, True, False, False, True], [True, False, True, False, False]
+    assert paired_successes(a, b) == {"both": 1, "only_a": 2, "only_b": 1, "neither": 1}
+    assert paired_successes(b, a) == {"both": 1, "only_a": 1, "only_b": 2, "neither": 1}
+    with pytest.raises(ValueError, match="equally long"):
+        paired_successes(a, b[:4])

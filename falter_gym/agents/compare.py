@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from falter_gym.agents.config import CompareConfig  # noqa: E402
 from falter_gym.agents.envs import make_env  # noqa: E402
 from falter_gym.agents.evaluation import evaluate, record_video, split_seeds  # noqa: E402
-from falter_gym.agents.metrics import METRICS, EpisodeResult, iqm_ci, summarise  # noqa: E402
+from falter_gym.agents.metrics import METRICS, EpisodeResult, iqm_ci, paired_successes, summarise  # noqa: E402
 from falter_gym.agents.policies import ENSEMBLE_PREFIX, ensemble_paths  # noqa: E402
 from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
 from falter_gym.envs.primitives import Kind  # noqa: E402
@@ -88,6 +88,20 @@ def _fmt(stat: dict[str, float]) -> str:
     return f"{m:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
+def paired_table(models: dict[str, list[list[EpisodeResult]]]) -> list[dict[str, Any]]:
+    """Paired successes (:func:`~falter_gym.agents.metrics.paired_successes`) of every two policies, for
+    each training seed both have: ``seed`` is the position in ``[policy, *other_seeds]`` (0: the row's own
+    model; the expert and random have position 0 only)."""
+    names = list(models)
+    rows = []
+    for i, a in enumerate(names):
+        for b in names[i + 1 :]:
+            for k in range(min(len(models[a]), len(models[b]))):
+                counts = paired_successes([r.success for r in models[a][k]], [r.success for r in models[b][k]])
+                rows.append({"a": a, "b": b, "seed": k, **counts})
+    return rows
+
+
 def markdown_table(report: dict[str, Any]) -> str:
     """The comparison table: every metric's mean [95 % CI] per policy, and its training wall time."""
     header = ["policy", *TABLE_COLUMNS, "train wall [min]"]
@@ -117,12 +131,29 @@ def markdown_table(report: dict[str, Any]) -> str:
             ]
             per_seed = ", ".join(f"{x:.2f}" for x in q["success"]["per_seed"])
             lines.append(f"| {name} | {q['runs']} | " + " | ".join(cells) + f" | {per_seed} |")
+    paired = report.get("paired", [])
+    if paired and seeded:  # (the reports of single-seed comparisons stay as they were)
+        lines += [
+            "",
+            "| policy a | policy b | training seed | both succeed | only a | only b | neither |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for p in paired:
+            lines.append(
+                f"| {p['a']} | {p['b']} | {p['seed'] + 1} | {p['both']} | {p['only_a']} | {p['only_b']} | {p['neither']} |"
+            )
     n = report["episodes"]
     lines.append("")
     lines.append(
         f"{n} {report['split']} episodes of {report['env']['id']} ({report['env']['config']}), seeds "
         f"{report['seeds'][0]}–{report['seeds'][-1]}, the same for every policy; mean [95 % bootstrap CI]. "
         "time_to_goal over successful episodes; train wall time includes the imitation a model started from."
+        + (
+            " Paired: episodes both policies succeed in, only one, neither; training seed k is the k-th of "
+            "[policy, *other_seeds] (the expert has one)."
+            if paired and seeded
+            else ""
+        )
     )
     return "\n".join(lines) + "\n"
 
@@ -276,6 +307,7 @@ def compare(cfg: CompareConfig) -> Path:
         "policies": {},
     }
     results: dict[str, list[EpisodeResult]] = {}
+    models: dict[str, list[list[EpisodeResult]]] = {}  # each policy's episodes, then its other seeds'
     for entry in cfg.policies:
         t0 = time.perf_counter()
         res = evaluate(entry.policy, cfg.env, seeds, workers=cfg.workers, policy_seed=cfg.seed)
@@ -287,15 +319,24 @@ def compare(cfg: CompareConfig) -> Path:
             "eval_wall_time_s": time.perf_counter() - t0,
             "episodes": [{k: v for k, v in r.to_json().items() if k != "trajectory"} for r in res],
         }
+        models[entry.name] = [res]
         if entry.other_seeds:
-            runs = [res] + [evaluate(p, cfg.env, seeds, workers=cfg.workers) for p in entry.other_seeds]
-            report["policies"][entry.name]["over_training_seeds"] = seed_iqm(runs, cfg.bootstrap_samples, cfg.seed)
+            others = [evaluate(p, cfg.env, seeds, workers=cfg.workers) for p in entry.other_seeds]
+            models[entry.name] += others
+            report["policies"][entry.name]["over_training_seeds"] = seed_iqm(
+                models[entry.name], cfg.bootstrap_samples, cfg.seed
+            )
+            report["policies"][entry.name]["other_seed_episodes"] = [
+                {"policy": p, **{k: [bool(getattr(r, k)) for r in run] for k in ("success", "collision", "timeout")}}
+                for p, run in zip(entry.other_seeds, others, strict=True)
+            ]
         s = report["policies"][entry.name]["summary"]
         print(
             f"{entry.name:>16}: success {s['success']['mean']:.2f}, collision {s['collision']['mean']:.2f}, "
             f"SPL {s['spl']['mean']:.2f} ({len(res)} episodes, {time.perf_counter() - t0:.0f} s)",
             flush=True,
         )
+    report["paired"] = paired_table(models)
     atomic_write_text(out / "results.json", json.dumps(_json_safe(report), indent=1))
     atomic_write_text(out / "results.md", markdown_table(report))
     plot_bars(report, out / "bars.png")

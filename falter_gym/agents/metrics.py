@@ -159,3 +159,18 @@ def summarise(results: Sequence[EpisodeResult], samples: int = 2000, seed: int =
         out[m] = {"mean": mean, "ci_low": lo, "ci_high": hi}
     out["episodes"] = {"mean": float(len(results)), "ci_low": math.nan, "ci_high": math.nan}
     return out
+
+
+def paired_successes(a: Sequence[bool], b: Sequence[bool]) -> dict[str, int]:
+    """Episodes that policies ``a`` and ``b`` (per-episode successes on the same seeds, in one order)
+    both succeed in, only ``a``, only ``b``, and neither: the discordant pairs a paired (McNemar) reading
+    of two success rates rests on."""
+    x, y = np.asarray(a, bool), np.asarray(b, bool)
+    if x.shape != y.shape or x.ndim != 1:
+        raise ValueError(f"paired successes need two equally long episode lists, got {x.shape} and {y.shape}")
+    return {
+        "both": int((x & y).sum()),
+        "only_a": int((x & ~y).sum()),
+        "only_b": int((~x & y).sum()),
+        "neither": int((~x & ~y).sum()),
+    }
