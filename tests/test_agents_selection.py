@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +14,7 @@ from falter_gym.agents import evaluation, selection
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, EnvSpec, ImitateConfig, load_run_config
 from falter_gym.agents.imitate import imitate
 from falter_gym.agents.metrics import EpisodeResult
-from falter_gym.agents.policies import vecnormalize_path
+from falter_gym.agents.policies import SB3Policy, vecnormalize_path
 from falter_gym.cli import main
 from tests.test_agents import HALL_ENV, imitate_cfg
 
@@ -71,17 +73,24 @@ def test_validation_picks_the_most_successes_then_fewest_collisions_then_the_lat
         selection.validate_models(tmp_path, [2], EnvSpec(), 0)
 
 
-def test_dagger_selects_on_held_out_worlds_and_falter_select_repeats_it_on_the_finished_run(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    """select_episodes: every candidate flies the same held-out episodes through falter evaluate's code
-    path (recomputed here: the same outcomes), model.zip is the pick; ``falter select`` on the finished
-    run makes the same pick into a new folder whose config and summary account for it."""
+@pytest.fixture(scope="module")
+def dagger_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, ImitateConfig]:
+    """A BC run and a 3-round DAgger run from its data with select_episodes=2 (rounds kept)."""
+    tmp_path = tmp_path_factory.mktemp("runs")
     base = imitate(imitate_cfg(tmp_path, epochs=3))
     cfg = imitate_cfg(tmp_path, name="val", method="dagger", dataset=str(base.with_name("dataset.npz")), rounds=3,
                       episodes_per_round=1, epochs=2, round_epochs=1, beta0=0.5, beta_decay=0.0,
                       select_episodes=2)  # fmt: skip
-    path = imitate(cfg)
+    return base, imitate(cfg), cfg
+
+
+def test_dagger_selects_on_held_out_worlds_and_falter_select_repeats_it_on_the_finished_run(
+    dagger_run: tuple[Path, Path, ImitateConfig], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """select_episodes: every candidate flies the same held-out episodes through falter evaluate's code
+    path (recomputed here: the same outcomes), model.zip is the pick; ``falter select`` on the finished
+    run makes the same pick into a new folder whose config and summary account for it."""
+    base, path, cfg = dagger_run
     run = path.parent
     log = json.loads((run / "imitation_log.json").read_text())
     result = json.loads((run / selection.VALIDATION_FILE).read_text())
@@ -121,3 +130,44 @@ def test_dagger_selects_on_held_out_worlds_and_falter_select_repeats_it_on_the_f
         selection.select_run(base.parent, 2, "nothing")  # a BC run keeps no rounds
     with pytest.raises(ValueError, match="select_episodes"):
         imitate_cfg(tmp_path, select_episodes=5)  # method bc
+
+
+def test_weight_average_of_kept_rounds_is_their_mean_and_loads(
+    dagger_run: tuple[Path, Path, ImitateConfig], tmp_path: Path
+) -> None:
+    """average_weights: every float tensor is the mean of the models' (hand-computed from their
+    policy.pth), the last model's normaliser is kept, the result loads and acts; models of another
+    architecture are refused by name."""
+    import torch
+
+    _, path, _ = dagger_run
+    kept = [path.parent / "rounds" / f"round{m}.zip" for m in (1, 2, 3)]
+    out = selection.average_weights(kept, tmp_path / "avg" / "model.zip")
+    weights = []
+    for model in [*kept, out]:
+        with zipfile.ZipFile(model) as zf, zf.open("policy.pth") as fh:
+            weights.append(torch.load(fh, map_location="cpu", weights_only=True))
+    *members, mean = weights
+    assert list(mean) == list(members[0])
+    for k, v in mean.items():
+        torch.testing.assert_close(v, (members[0][k] + members[1][k] + members[2][k]) / 3)
+    assert not torch.equal(members[0]["log_std"], members[2]["log_std"])  # (an average of distinct models)
+    assert vecnormalize_path(out).read_bytes() == vecnormalize_path(kept[-1]).read_bytes()
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    action, _ = SB3Policy.load(out, env).predict(env.reset(seed=0)[0])
+    assert action.shape == (4,)
+    env.close()
+    # A model whose weights have other shapes (one tensor cut short) is refused, naming its file.
+    other = tmp_path / "other.zip"
+    with zipfile.ZipFile(kept[0]) as src, zipfile.ZipFile(other, "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "policy.pth":
+                w = torch.load(io.BytesIO(data), weights_only=True)
+                w["log_std"] = w["log_std"][:2]
+                buf = io.BytesIO()
+                torch.save(w, buf)
+                data = buf.getvalue()
+            dst.writestr(info, data)
+    with pytest.raises(ValueError, match="other.zip"):
+        selection.average_weights([kept[0], other], tmp_path / "bad.zip")

@@ -21,12 +21,16 @@ config, with ``select_episodes`` set, reproduces it in one ``falter imitate``.
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import time
+import zipfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, EnvSpec, ImitateConfig, load_run_config
 from falter_gym.agents.evaluation import evaluate, split_seeds
@@ -37,6 +41,8 @@ from falter_gym.config import atomic_write_bytes, atomic_write_text, save_yaml
 VALIDATION_FILE = "validation.json"
 #: The kept rounds' folder inside a run.
 KEPT_DIR = "rounds"
+#: The member of an SB3 model zip that holds the policy's weights.
+POLICY_MEMBER = "policy.pth"
 
 
 def kept_model(kept: Path, model: int) -> Path:
@@ -87,6 +93,39 @@ def install_model(chosen: Path, out: Path) -> None:
     """Copy the kept model ``chosen`` and its normaliser, as written, to ``out/model.zip`` (atomically)."""
     atomic_write_bytes(out / "model.zip", chosen.read_bytes())
     atomic_write_bytes(out / "model_vecnormalize.pkl", vecnormalize_path(chosen).read_bytes())
+
+
+def average_weights(models: Sequence[Path], path: Path) -> Path:
+    """The uniform average of the policy weights of ``models`` (SB3 ``.zip`` files of one architecture,
+    such as a run's kept rounds), saved as ``path``: the last model's zip with its ``policy.pth``
+    replaced (its other members kept as they are), and the last model's normaliser beside it. The
+    average of the iterates of one constant-learning-rate run is SWA (Izmailov et al. 2018); each round
+    fine-tunes the previous model, so the kept rounds are such iterates. Raises ValueError when the
+    models' weights do not match in names and shapes. Returns ``path``."""
+    if not models:
+        raise ValueError("average_weights needs at least one model")
+    weights = []
+    for model in models:
+        with zipfile.ZipFile(model) as zf, zf.open(POLICY_MEMBER) as fh:
+            weights.append(torch.load(fh, map_location="cpu", weights_only=True))
+    first = weights[0]
+    for model, w in zip(models, weights, strict=True):
+        if list(w) != list(first) or any(w[k].shape != first[k].shape for k in first):
+            raise ValueError(f"{model}: its policy weights differ in names or shapes from {models[0]}'s")
+    mean = {
+        k: torch.stack([w[k] for w in weights]).mean(dim=0) if first[k].is_floating_point() else weights[-1][k]
+        for k in first
+    }
+    buffer = io.BytesIO()
+    torch.save(mean, buffer)
+    out = io.BytesIO()
+    with zipfile.ZipFile(models[-1]) as src, zipfile.ZipFile(out, "w") as dst:
+        for info in src.infolist():
+            dst.writestr(info, buffer.getvalue() if info.filename == POLICY_MEMBER else src.read(info))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(vecnormalize_path(path), vecnormalize_path(models[-1]).read_bytes())
+    atomic_write_bytes(path, out.getvalue())
+    return path
 
 
 def select_run(run: Path, episodes: int, name: str, workers: int = 1) -> Path:
