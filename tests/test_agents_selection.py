@@ -135,14 +135,15 @@ def test_dagger_selects_on_held_out_worlds_and_falter_select_repeats_it_on_the_f
 def test_weight_average_of_kept_rounds_is_their_mean_and_loads(
     dagger_run: tuple[Path, Path, ImitateConfig], tmp_path: Path
 ) -> None:
-    """average_weights: every float tensor is the mean of the models' (hand-computed from their
+    """average_weights (``falter average``): every float tensor is the mean of the models' (hand-computed from their
     policy.pth), the last model's normaliser is kept, the result loads and acts; models of another
     architecture are refused by name."""
     import torch
 
     _, path, _ = dagger_run
     kept = [path.parent / "rounds" / f"round{m}.zip" for m in (1, 2, 3)]
-    out = selection.average_weights(kept, tmp_path / "avg" / "model.zip")
+    out = tmp_path / "avg" / "model.zip"
+    assert main(["average", *map(str, kept), "--out", str(out)]) == 0
     weights = []
     for model in [*kept, out]:
         with zipfile.ZipFile(model) as zf, zf.open("policy.pth") as fh:

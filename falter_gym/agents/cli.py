@@ -1,4 +1,4 @@
-"""Subcommands ``falter train | imitate | select | evaluate | compare`` (registered by :mod:`falter_gym.cli`)."""
+"""Subcommands ``falter train | imitate | select | average | evaluate | compare`` (registered by :mod:`falter_gym.cli`)."""
 
 from __future__ import annotations
 
@@ -42,6 +42,16 @@ def cmd_select(args: argparse.Namespace) -> int:
     for m, s in result["models"].items():
         print(f"{m:>5} {s['success']:>7.2f} {s['collision']:>9.2f} {s['timeout']:>7.2f} {s['spl']:>5.2f}")
     print(f"selected: model {result['selected']} ({result['wall_time_s'] / 60:.1f} min); model: {path}")
+    return 0
+
+
+def cmd_average(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from falter_gym.agents.selection import average_weights
+
+    out = average_weights([Path(m) for m in args.models], Path(args.out))
+    print(f"the mean weights of {len(args.models)} models (normaliser of {args.models[-1]}): {out}")
     return 0
 
 
@@ -100,6 +110,15 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     se.add_argument("--name", required=True, help="the new run folder, beside the run, that holds the pick")
     se.add_argument("--workers", type=int, default=1, help="evaluation processes")
     se.set_defaults(func=cmd_select)
+
+    av = sub.add_parser("average", help="the mean policy weights (SWA) of models of one architecture, as a model")
+    av.add_argument(
+        "models",
+        nargs="+",
+        help="SB3 .zip models, such as a run's rounds/round<m>.zip; the last one's normaliser is kept",
+    )
+    av.add_argument("--out", required=True, help="the averaged model's .zip path")
+    av.set_defaults(func=cmd_average)
 
     ev = sub.add_parser("evaluate", help="evaluate one policy on held-out episodes (the code path of compare)")
     ev.add_argument(
