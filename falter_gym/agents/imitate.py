@@ -513,7 +513,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         )  # fmt: skip
 
     data.save(out / "dataset.npz")
-    selected = None
+    selected, models = None, []
     if keep:
         last = kept_model(kept, rounds)
         _save_run_model(model, norm, last, average)
