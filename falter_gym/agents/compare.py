@@ -131,8 +131,8 @@ def markdown_table(report: dict[str, Any]) -> str:
             ]
             per_seed = ", ".join(f"{x:.2f}" for x in q["success"]["per_seed"])
             lines.append(f"| {name} | {q['runs']} | " + " | ".join(cells) + f" | {per_seed} |")
-    paired = report.get("paired", [])
-    if paired and seeded:  # (the reports of single-seed comparisons stay as they were)
+    paired = report.get("paired", []) if seeded else []  # (single-seed reports stay as they were)
+    if paired:
         lines += [
             "",
             "| policy a | policy b | training seed | both succeed | only a | only b | neither |",
@@ -151,7 +151,7 @@ def markdown_table(report: dict[str, Any]) -> str:
         + (
             " Paired: episodes both policies succeed in, only one, neither; training seed k is the k-th of "
             "[policy, *other_seeds] (the expert has one)."
-            if paired and seeded
+            if paired
             else ""
         )
     )
@@ -306,12 +306,10 @@ def compare(cfg: CompareConfig) -> Path:
         "seeds": seeds,
         "policies": {},
     }
-    results: dict[str, list[EpisodeResult]] = {}
     models: dict[str, list[list[EpisodeResult]]] = {}  # each policy's episodes, then its other seeds'
     for entry in cfg.policies:
         t0 = time.perf_counter()
         res = evaluate(entry.policy, cfg.env, seeds, workers=cfg.workers, policy_seed=cfg.seed)
-        results[entry.name] = res
         report["policies"][entry.name] = {
             "policy": entry.policy,
             "summary": summarise(res, samples=cfg.bootstrap_samples, seed=cfg.seed),
@@ -341,7 +339,8 @@ def compare(cfg: CompareConfig) -> Path:
     atomic_write_text(out / "results.md", markdown_table(report))
     plot_bars(report, out / "bars.png")
     if cfg.trajectory_episodes:
-        plot_trajectories(cfg.env, results, seeds[: cfg.trajectory_episodes], out / "trajectories.png")
+        own = {name: runs[0] for name, runs in models.items()}  # each policy's own (first) model
+        plot_trajectories(cfg.env, own, seeds[: cfg.trajectory_episodes], out / "trajectories.png")
     if cfg.training_runs:
         plot_learning_curves(list(cfg.training_runs), out / "learning_curves.png")
     if cfg.videos:

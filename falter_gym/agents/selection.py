@@ -15,7 +15,8 @@ final model. Two yardsticks:
   EvalCallback, for imitation.
 
 :func:`select_run` applies the second to a finished run (``falter select``), into a new run folder whose
-config, with ``select_episodes`` set, reproduces it in one ``falter imitate``.
+config is the run's with ``select_episodes`` set: what one ``falter imitate`` would have run (its training
+is deterministic for a seed, its validation flies the same episodes).
 """
 
 from __future__ import annotations
@@ -132,7 +133,7 @@ def select_run(run: Path, episodes: int, name: str, workers: int = 1) -> Path:
     """``select_episodes`` applied to the finished DAgger run ``run``, which kept its rounds (trained with
     ``select_rollouts`` or ``select_episodes``): a new run folder ``name`` beside it with ``model.zip`` (the
     pick, copied from ``run/rounds/``), :data:`VALIDATION_FILE`, ``config.yaml`` (``run``'s with
-    ``name`` and ``select_episodes``: ``falter imitate`` on it trains ``run`` and makes the same pick), and
+    ``name`` and ``select_episodes``: the config one ``falter imitate`` making this pick would have run), and
     ``train_summary.json`` (``run``'s, its wall time plus the selection's). Returns the model's path."""
     run = Path(run)
     for needed in ("config.yaml", "imitation_log.json", "train_summary.json"):
