@@ -88,8 +88,21 @@ class PolicyNet:
         low=0,
         high=101,
     )
+    lstm_hidden: int = param(
+        0,
+        "0: a feed-forward policy; > 0: an LSTM of this many units between the features and the actor head "
+        "(sb3_contrib RecurrentPPO, MultiInputLstmPolicy; falter_gym.agents.recurrent), its state carried "
+        "through the episode; > 0 for falter imitate only, with frame_stack 1",
+        low=0,
+        high=1024,
+    )
 
     def __post_init__(self) -> None:
+        if self.lstm_hidden and self.frame_stack > 1:
+            raise ValueError(
+                f"policy.lstm_hidden {self.lstm_hidden} with policy.frame_stack {self.frame_stack}: the LSTM "
+                "carries the history itself; allowed: frame_stack 1 with an LSTM, or lstm_hidden 0"
+            )
         if 0 < self.memory_map < MIN_MEMORY_MAP:
             raise ValueError(
                 f"policy.memory_map {self.memory_map}: allowed values: 0 (none) or {MIN_MEMORY_MAP}..256 [px]"
@@ -218,6 +231,19 @@ class ImitateConfig:
         choices=IMITATION_LOSSES,
     )
     ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)
+    seq_len: int = param(
+        32,
+        "policy.lstm_hidden > 0: consecutive steps of one fitted window (batch_size // seq_len windows a "
+        "minibatch; falter_gym.agents.recurrent)",
+        low=1,
+        high=1024,
+    )
+    burn_in: int = param(
+        16,
+        "policy.lstm_hidden > 0: steps before each window that only warm the LSTM's state (no gradient)",
+        low=0,
+        high=1024,
+    )
     augment_shift: int = param(
         0,
         "fitting only: each minibatch image (depth frame, memory map) moved by its own random offset of up to "

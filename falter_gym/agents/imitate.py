@@ -43,6 +43,13 @@ from falter_gym.agents.envs import make_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
 from falter_gym.agents.policies import SB3Policy, vecnormalize_path
+from falter_gym.agents.recurrent import (
+    episode_starts,
+    is_recurrent,
+    sequence_windows,
+    sequential_actions,
+    window_distribution,
+)
 from falter_gym.agents.selection import (
     KEPT_DIR,
     VALIDATION_FILE,
@@ -261,11 +268,18 @@ def bc_step(
     actions: torch.Tensor,
     ent_weight: float,
     loss: str = "gaussian",
+    windows: tuple[torch.Tensor, int, int] | None = None,
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
     expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
-    gradients clipped to norm 1. Returns the loss."""
-    dist = action_likelihood(policy.get_distribution(obs), loss)  # the actor only: the loss has no value term
+    gradients clipped to norm 1. Returns the loss. For a recurrent policy ``windows`` is ``(starts, n_seq,
+    burn_in)``: ``obs`` holds ``n_seq`` windows sequence-major and ``actions`` their fitted steps
+    (:func:`falter_gym.agents.recurrent.window_distribution`)."""
+    if windows is None:
+        dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
+    else:
+        dist = window_distribution(policy, obs, *windows)
+    dist = action_likelihood(dist, loss)
     log_prob, entropy = dist.log_prob(actions), dist.entropy()
     total = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
     optimizer.zero_grad()
@@ -343,18 +357,17 @@ def bc_fit(
     weights', and the epoch kept restores both the weights and their average."""
     policy = model.policy
     optimizer = fit_optimizer(policy, cfg)
+    starts = episode_starts(data.episode) if is_recurrent(model) else None
     losses: list[float] = []
     errors: list[float] = []
     best = (float("inf"), copy.deepcopy(policy.state_dict()), _average_state(average))
     for _ in range(cfg.epochs if epochs is None else epochs):
         policy.set_training_mode(True)
-        order = rng.permutation(len(data))
         total, batches = 0.0, 0
-        for start in range(0, len(order), cfg.batch_size):
-            idx = order[start : start + cfg.batch_size]
+        for idx, fitted, windows in _minibatches(model, data, cfg, rng, starts):
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack, cfg.augment_shift, rng)
-            actions = torch.as_tensor(_labels(model, data.action[idx]), device=policy.device)
-            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss)
+            actions = torch.as_tensor(_labels(model, data.action[fitted]), device=policy.device)
+            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows)
             if average is not None:
                 average.update_parameters(policy)
             batches += 1
@@ -382,15 +395,42 @@ def action_error(
         return float("nan")
     policy = model.policy
     policy.set_training_mode(False)
-    errs = []
-    with torch.no_grad():
-        for start in range(0, len(data), batch):
-            idx = np.arange(start, min(start + batch, len(data)))
-            obs = obs_tensors(data, idx, norm, policy.device, _stack_of(model, data))
-            act = _continuous(model, policy._predict(obs, deterministic=True).cpu().numpy())
-            diff = np.clip(act, -1.0, 1.0) - data.action[idx]
-            errs.append((np.abs(diff) if absolute else diff**2).sum())
-    return float(np.sum(errs) / data.action.size)
+    chunks = [np.arange(start, min(start + batch, len(data))) for start in range(0, len(data), batch)]
+    k = _stack_of(model, data)
+    if is_recurrent(model):  # flown in order, the LSTM state carried from step to step as in an episode
+        starts = torch.as_tensor(episode_starts(data.episode), dtype=torch.float32, device=policy.device)
+        tensors = ((obs_tensors(data, idx, norm, policy.device, k), starts[idx]) for idx in chunks)
+        acts = [sequential_actions(policy, tensors, len(data))]
+    else:
+        with torch.no_grad():
+            acts = [
+                policy._predict(obs_tensors(data, idx, norm, policy.device, k), True).cpu().numpy() for idx in chunks
+            ]
+    diff = np.clip(_continuous(model, np.concatenate(acts)), -1.0, 1.0) - data.action
+    return float((np.abs(diff) if absolute else diff**2).sum() / data.action.size)
+
+
+def _minibatches(
+    model: BaseAlgorithm, data: Dataset, cfg: ImitateConfig, rng: np.random.Generator, starts: np.ndarray | None
+) -> Iterator[tuple[np.ndarray, np.ndarray, tuple[torch.Tensor, int, int] | None]]:
+    """One epoch's minibatches as ``(input steps, fitted steps, windows)``: for a feed-forward policy
+    ``cfg.batch_size`` steps in random order (both the same, no windows); for a recurrent one (``starts``:
+    :func:`falter_gym.agents.recurrent.episode_starts` of ``data``) ``cfg.batch_size // cfg.seq_len``
+    windows of :func:`falter_gym.agents.recurrent.sequence_windows`, sequence-major, their fitted steps,
+    and ``(starts, n_seq, burn_in)`` for :func:`bc_step`."""
+    if starts is None:
+        order = rng.permutation(len(data))
+        for start in range(0, len(order), cfg.batch_size):
+            idx = order[start : start + cfg.batch_size]
+            yield idx, idx, None
+        return
+    windows = sequence_windows(len(data), cfg.seq_len, cfg.burn_in, rng)
+    n_seq = max(1, cfg.batch_size // cfg.seq_len)
+    device = model.policy.device
+    for start in range(0, len(windows), n_seq):
+        block = windows[start : start + n_seq]
+        flags = torch.as_tensor(starts[block].reshape(-1), dtype=torch.float32, device=device)
+        yield block.reshape(-1), block[:, cfg.burn_in :].reshape(-1), (flags, len(block), cfg.burn_in)
 
 
 class SpacesOnly(VecEnvWrapper):

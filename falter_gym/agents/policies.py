@@ -12,6 +12,7 @@ from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
+from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.save_util import load_from_zip_file
@@ -21,12 +22,14 @@ from falter_gym.agents.discrete import bins_of, from_bins, space_bins
 from falter_gym.agents.memory import MAP_KEY, MapMemory, MemoryMapper, has_trail
 from falter_gym.agents.stacking import FrameStack, stack_factor
 
-ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
-#: Policy-class modules of the SB3 algorithms ``falter`` trains (PPO's lives in ``common.policies``).
+ALGO_CLASSES: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3, "recurrent_ppo": RecurrentPPO}
+#: Policy-class modules of the SB3 algorithms ``falter`` trains (PPO's lives in ``common.policies``;
+#: ``recurrent_ppo``: sb3_contrib's PPO with an LSTM, which ``falter imitate`` fits with ``policy.lstm_hidden``).
 _POLICY_MODULES = {
     "stable_baselines3.common.policies": "ppo",
     "stable_baselines3.sac.policies": "sac",
     "stable_baselines3.td3.policies": "td3",
+    "sb3_contrib.common.recurrent.policies": "recurrent_ppo",
 }
 
 
@@ -124,6 +127,8 @@ class PolicyCarry:
 
     stack: FrameStack | None = None
     memories: list[MapMemory] | None = None
+    lstm: tuple[np.ndarray, np.ndarray] | None = None
+    """A recurrent model's own (hidden, cell) LSTM state, as its ``predict`` returns it."""
 
 
 class SB3Policy:
@@ -230,7 +235,10 @@ class SB3Policy:
             model_obs[MAP_KEY], carry.memories = self.mapper.push(raw_depth, raw, start, carry.memories)
         if single:
             model_obs = {key: v[0] for key, v in model_obs.items()}
-        action, _ = self.model.predict(model_obs, deterministic=deterministic)
+        action, lstm = self.model.predict(
+            model_obs, state=carry.lstm, episode_start=start, deterministic=deterministic
+        )  # (a feed-forward model ignores the state and returns None)
+        carry.lstm = lstm
         return action, carry
 
 

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from sb3_contrib import RecurrentPPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.logger import configure
@@ -145,6 +146,11 @@ def build_model(cfg: TrainConfig, venv: VecEnv) -> BaseAlgorithm:
     params = to_dict(cfg.ppo if cfg.algo == "ppo" else cfg.off_policy)  # SB3's own argument names
     if cfg.algo == "ppo":
         policy_kwargs["log_std_init"] = params.pop("log_std_init")
+    if cfg.policy.lstm_hidden:  # sb3_contrib's PPO with an LSTM before the actor head only (no critic LSTM)
+        if cfg.algo != "ppo":
+            raise ConfigError(f"policy.lstm_hidden > 0 needs algo ppo (got {cfg.algo!r})")
+        policy_kwargs |= {"lstm_hidden_size": cfg.policy.lstm_hidden, "enable_critic_lstm": False}
+        return RecurrentPPO(**params, policy_kwargs=policy_kwargs, **common | {"policy": "MultiInputLstmPolicy"})
     return ALGO_CLASSES[cfg.algo](**params, policy_kwargs=policy_kwargs, **common)
 
 
@@ -165,6 +171,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         raise ConfigError("policy.frame_stack > 1 is supported by falter imitate only (allowed here: 1)")
     if cfg.policy.action_bins:
         raise ConfigError("policy.action_bins > 0 is supported by falter imitate only (allowed here: 0)")
+    if cfg.policy.lstm_hidden:
+        raise ConfigError("policy.lstm_hidden > 0 is supported by falter imitate only (allowed here: 0)")
     out = run_folder(cfg)
     checkpoint = latest_checkpoint(out / "checkpoints") if resume else None
     if resume and checkpoint is None:
