@@ -25,6 +25,8 @@ setup(
         # OpenCV 4.x: 5.x dropped CascadeClassifier, which the perception comparison needs.
         "opencv-python-headless>=4.8,<5",
         "stable-baselines3>=2.3,<3",
+        # RecurrentPPO: the LSTM policy that falter imitate fits with policy.lstm_hidden.
+        "sb3-contrib>=2.3,<3",
         # A range: CI installs the small CPU build (torch==2.13.0) first; pip keeps it.
         "torch>=2.1,<3",
         "pyyaml>=6",

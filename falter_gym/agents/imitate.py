@@ -13,6 +13,9 @@
   :mod:`falter_gym.agents.selection`): ``model.zip`` is the round's learner whose own rollouts, or whose
   episodes on held-out worlds, succeeded most.
 
+- **Recurrent policy** (``policy.lstm_hidden``): sb3_contrib's ``RecurrentPPO``, fitted on windows of
+  consecutive steps with a burn-in (:mod:`falter_gym.agents.recurrent`).
+
 The result is an SB3 PPO model (``model.zip`` + ``model_vecnormalize.pkl``) that ``falter evaluate``
 scores and ``falter train`` fine-tunes (``init_from``).
 """
@@ -469,6 +472,22 @@ def train_config_of(cfg: ImitateConfig) -> TrainConfig:
     )  # fmt: skip
 
 
+def imitation_model(cfg: ImitateConfig) -> tuple[BaseAlgorithm, VecNormalize]:
+    """A fresh model of ``cfg.policy`` for imitation (its observation space stacked and with a memory map,
+    its actions binned, as the policy config says) and the ``VecNormalize`` of the ``state`` statistics it
+    is trained with (updated from the dataset, not from rollouts; nothing steps its env)."""
+    norm = VecNormalize(
+        DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], norm_reward=True, training=False
+    )
+    space = stacked_space(norm.observation_space, cfg.policy.frame_stack)
+    if cfg.policy.memory_map:
+        space = with_map(space, cfg.policy.memory_map, cfg.policy.memory_trail)
+    bins = cfg.policy.action_bins
+    action_space = binned_space(norm.action_space, bins) if bins else norm.action_space
+    plain = space == norm.observation_space and action_space == norm.action_space
+    return build_model(train_config_of(cfg), norm if plain else SpacesOnly(norm, space, action_space)), norm
+
+
 def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     """Run BC or DAgger per ``cfg``; returns the saved model's path."""
     out = Path(cfg.runs_dir) / cfg.name
@@ -481,18 +500,9 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     torch.set_num_threads(cfg.torch_threads)
     wall0 = time.perf_counter()
 
-    # The model's env and the state statistics it is trained with (updated from the dataset, not rollouts).
-    norm = VecNormalize(
-        DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], norm_reward=True, training=False
-    )
-    k, memory_map = cfg.policy.frame_stack, cfg.policy.memory_map
-    space = stacked_space(norm.observation_space, k)
-    if memory_map:
-        space = with_map(space, memory_map, cfg.policy.memory_trail)
-    bins = cfg.policy.action_bins
-    action_space = binned_space(norm.action_space, bins) if bins else norm.action_space
-    plain = space == norm.observation_space and action_space == norm.action_space
-    model = build_model(train_config_of(cfg), norm if plain else SpacesOnly(norm, space, action_space))
+    model, norm = imitation_model(cfg)
+    memory_map = cfg.policy.memory_map
+    space = model.observation_space
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
     val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)

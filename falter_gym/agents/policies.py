@@ -137,7 +137,8 @@ class SB3Policy:
     (:mod:`falter_gym.agents.memory`), both kept in the recurrent state (:class:`PolicyCarry`), unless the
     observation holds the image already (under ``map``: then that one, and no memory of its own); with
     ``action_bins`` it maps the model's bins to the env's continuous set-points
-    (:mod:`falter_gym.agents.discrete`)."""
+    (:mod:`falter_gym.agents.discrete`). A recurrent model (sb3_contrib's ``RecurrentPPO``,
+    :mod:`falter_gym.agents.recurrent`) keeps its LSTM state there too (zero at an episode start)."""
 
     def __init__(
         self,
