@@ -8,6 +8,10 @@ measured in the same run.
   ``channels_last: true``), one contiguous, stepped on the same minibatches alternately, batch by batch
   (a busy host's slow phases shift single passes by ~30 % here and hardly move the ratio): samples per
   second of each and the median over batches of the per-batch time ratio.
+* **Recurrent fitting** (``policy.lstm_hidden=128``): BC minibatch steps of the same policy with an LSTM
+  before its actor head (``falter_gym.agents.recurrent``: 8 windows of 16 burn-in + 32 fitted steps, the
+  config's ``seq_len`` and ``burn_in``) against the feed-forward one's (256 steps in random order), both
+  fitting 256 samples a step, on the same random samples (episodes of 200 steps), alternately.
 * **Augmentation** (``augment_shift=2``): the random shift of one minibatch's images (the depth frame and
   the memory map), as ``falter_gym.agents.augment.shifted`` slices them and as its per-pixel gather
   reference does, alternately, beside the median minibatch step above.
@@ -46,11 +50,14 @@ from falter_gym.agents.imitate import (
     bc_step,
     collect,
     fit_optimizer,
+    imitation_model,
+    minibatches,
     obs_tensors,
     train_config_of,
 )
 from falter_gym.agents.memory import MAP_KEY, with_map
 from falter_gym.agents.policies import SB3Policy
+from falter_gym.agents.recurrent import episode_starts
 from falter_gym.agents.train import build_model
 
 LEARNER = Path(__file__).resolve().parents[1] / "models" / "dagger_long_map" / "model.zip"
@@ -78,6 +85,34 @@ def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[boo
             t0 = time.perf_counter()
             bc_step(policy, optimizer, obs, actions, cfg.ent_weight)
             times[layout].append(time.perf_counter() - t0)
+    return times
+
+
+def recurrent_fit_times(cfg: ImitateConfig, data: Dataset, hidden: int = 128) -> dict[int, list[float]]:
+    """Seconds per minibatch step over ``data`` of the feed-forward policy (key 0) and of the same policy
+    with an LSTM of ``hidden`` units (key ``hidden``), each on its own minibatches of ``cfg.batch_size``
+    fitted samples (:func:`falter_gym.agents.imitate.minibatches`), stepped alternately, batch by batch."""
+    models = {}
+    for lstm in (0, hidden):
+        config = dataclasses.replace(cfg, policy=dataclasses.replace(cfg.policy, lstm_hidden=lstm))
+        torch.manual_seed(cfg.seed)
+        model, norm = imitation_model(config)
+        norm.close()
+        optimizer = fit_optimizer(model.policy, config)
+        model.policy.set_training_mode(True)
+        starts = episode_starts(data.episode) if lstm else None
+        batches = list(minibatches(model, data, config, np.random.default_rng(0), starts))
+        models[lstm] = (model.policy, optimizer, config, batches)
+    times: dict[int, list[float]] = {0: [], hidden: []}
+    for i in range(min(len(m[3]) for m in models.values())):
+        for lstm in (0, hidden) if i % 2 == 0 else (hidden, 0):
+            policy, optimizer, config, batches = models[lstm]
+            idx, fitted, windows = batches[i]
+            obs = obs_tensors(data, idx, None, torch.device("cpu"))
+            actions = torch.as_tensor(data.action[fitted])
+            t0 = time.perf_counter()
+            bc_step(policy, optimizer, obs, actions, config.ent_weight, config.loss, windows)
+            times[lstm].append(time.perf_counter() - t0)
     return times
 
 
@@ -156,6 +191,17 @@ def main() -> None:
     print(
         f"  contiguous / channels-last time per batch: median {statistics.median(ratios):.2f}x (IQR {q[0]:.2f}-{q[1]:.2f})"
     )
+
+    episodes = dataclasses.replace(data, episode=np.arange(len(data)) // 200)
+    rec = recurrent_fit_times(cfg, random_dataset(space, norm.action_space, 4 * n, np.random.default_rng(2)))
+    rec = recurrent_fit_times(cfg, episodes)  # after a warm-up
+    print(
+        f"recurrent fitting, {n} fitted samples a minibatch, alternately per batch, torch_threads {cfg.torch_threads}"
+    )
+    for lstm, label in ((0, "feed-forward (default)"), (128, "LSTM 128, burned-in windows")):
+        print(f"  {label:32s} {n / statistics.median(rec[lstm]):7.0f} fitted samples/s  (median batch)")
+    ratio = statistics.median([b / a for a, b in zip(rec[0], rec[128], strict=True)])
+    print(f"  LSTM / feed-forward time per batch: median {ratio:.2f}x")
 
     step = statistics.median(times_fit[True])
     shifts = shift_times(data, n, 2, args.batches)

@@ -71,6 +71,15 @@ def test_an_lstm_learns_what_the_episode_showed_at_its_start_and_a_feed_forward_
         norm.obs_rms["state"].update(data.state.astype(np.float64))
         bc_fit(model, norm, data, cfg, np.random.default_rng(0))
         errors[lstm] = action_error(model, norm, held_out)
+        if lstm:  # SB3Policy flies it step by step (its LSTM state in predict's state) as action_error does
+            policy, state, flown = SB3Policy(model, norm), None, []
+            for i in range(16):  # the first two held-out episodes
+                obs = {"depth": held_out.depth[i], "state": held_out.state[i]}
+                action, state = policy.predict(obs, state, np.array([i % 8 == 0]))
+                flown.append(action)
+            first_two = Dataset(*(getattr(held_out, k)[:16] for k in ("depth", "state", "action", "episode")))
+            flown_error = float(np.mean((np.array(flown) - held_out.action[:16]) ** 2))
+            assert flown_error == pytest.approx(action_error(model, norm, first_two), abs=1e-6)
         norm.close()
     assert errors[0] > 0.15  # the feed-forward policy cannot tell the cue after the first step
     assert errors[16] < 0.2 * errors[0]

@@ -367,7 +367,7 @@ def bc_fit(
     for _ in range(cfg.epochs if epochs is None else epochs):
         policy.set_training_mode(True)
         total, batches = 0.0, 0
-        for idx, fitted, windows in _minibatches(model, data, cfg, rng, starts):
+        for idx, fitted, windows in minibatches(model, data, cfg, rng, starts):
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack, cfg.augment_shift, rng)
             actions = torch.as_tensor(_labels(model, data.action[fitted]), device=policy.device)
             total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows)
@@ -413,7 +413,7 @@ def action_error(
     return float((np.abs(diff) if absolute else diff**2).sum() / data.action.size)
 
 
-def _minibatches(
+def minibatches(
     model: BaseAlgorithm, data: Dataset, cfg: ImitateConfig, rng: np.random.Generator, starts: np.ndarray | None
 ) -> Iterator[tuple[np.ndarray, np.ndarray, tuple[torch.Tensor, int, int] | None]]:
     """One epoch's minibatches as ``(input steps, fitted steps, windows)``: for a feed-forward policy
