@@ -410,7 +410,8 @@ def action_error(
                 policy._predict(obs_tensors(data, idx, norm, policy.device, k), True).cpu().numpy() for idx in chunks
             ]
     diff = np.clip(_continuous(model, np.concatenate(acts)), -1.0, 1.0) - data.action
-    return float((np.abs(diff) if absolute else diff**2).sum() / data.action.size)
+    errs = [(np.abs(diff[idx]) if absolute else diff[idx] ** 2).sum() for idx in chunks]  # (summed per chunk)
+    return float(np.sum(errs) / data.action.size)
 
 
 def minibatches(

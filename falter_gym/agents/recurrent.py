@@ -2,8 +2,9 @@
 and state features as the feed-forward policy, then an LSTM before the actor head) fitted by BC on
 windows of consecutive steps of the dataset's episodes.
 
-The expert's in-place decisions depend on what it committed to frames ago (the height band it climbs
-into, how long it has braked), which neither one frame nor the memory image shows; an LSTM can carry it.
+Meant for the expert's in-place decisions, which depend on what it committed to frames ago (the height
+band it climbs into, how long it has braked) and which neither one frame nor the memory image shows.
+Measured (README, "Session 25"): it fits the expert's labels better and flies worse.
 A window is ``burn_in`` steps that only warm the LSTM's state (no gradient, as R2D2's burn-in) and then
 ``seq_len`` steps whose actions are fitted; the state starts at zero at the window's start and is reset
 where an episode starts inside it, as when the policy flies (it starts each episode at zero).
@@ -75,7 +76,6 @@ def window_distribution(
             _, state = policy.get_distribution(
                 _flat(obs, warm, n_seq, length), state, starts.reshape(n_seq, length)[:, warm].reshape(-1)
             )
-        state = (state[0].detach(), state[1].detach())
     fit = slice(burn_in, length)
     dist, _ = policy.get_distribution(
         _flat(obs, fit, n_seq, length), state, starts.reshape(n_seq, length)[:, fit].reshape(-1)

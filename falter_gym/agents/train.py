@@ -146,9 +146,7 @@ def build_model(cfg: TrainConfig, venv: VecEnv) -> BaseAlgorithm:
     params = to_dict(cfg.ppo if cfg.algo == "ppo" else cfg.off_policy)  # SB3's own argument names
     if cfg.algo == "ppo":
         policy_kwargs["log_std_init"] = params.pop("log_std_init")
-    if cfg.policy.lstm_hidden:  # sb3_contrib's PPO with an LSTM before the actor head only (no critic LSTM)
-        if cfg.algo != "ppo":
-            raise ConfigError(f"policy.lstm_hidden > 0 needs algo ppo (got {cfg.algo!r})")
+    if cfg.policy.lstm_hidden:  # (imitation's PPO) sb3_contrib's, an LSTM before the actor head only
         policy_kwargs |= {"lstm_hidden_size": cfg.policy.lstm_hidden, "enable_critic_lstm": False}
         return RecurrentPPO(**params, policy_kwargs=policy_kwargs, **common | {"policy": "MultiInputLstmPolicy"})
     return ALGO_CLASSES[cfg.algo](**params, policy_kwargs=policy_kwargs, **common)
