@@ -46,31 +46,29 @@ from falter_gym.agents.config import SPLIT_FIRST_SEED, ImitateConfig, load_run_c
 from falter_gym.agents.envs import make_env
 from falter_gym.agents.imitate import (
     Dataset,
-    SpacesOnly,
     bc_step,
     collect,
     fit_optimizer,
     imitation_model,
     minibatches,
     obs_tensors,
-    train_config_of,
 )
 from falter_gym.agents.memory import MAP_KEY, with_map
 from falter_gym.agents.policies import SB3Policy
 from falter_gym.agents.recurrent import episode_starts
-from falter_gym.agents.train import build_model
 
 LEARNER = Path(__file__).resolve().parents[1] / "models" / "dagger_long_map" / "model.zip"
 
 
-def fit_times(cfg: ImitateConfig, norm: VecNormalize, data: Dataset) -> dict[bool, list[float]]:
+def fit_times(cfg: ImitateConfig, data: Dataset) -> dict[bool, list[float]]:
     """Seconds per minibatch step over ``data`` of two fresh models with the same weights, one with
     channels-last conv weights (key True), one contiguous (False), stepped alternately, batch by batch."""
-    space = with_map(norm.observation_space, cfg.policy.memory_map)
     models = {}
     for layout in (True, False):
         torch.manual_seed(cfg.seed)
-        policy = build_model(train_config_of(cfg), SpacesOnly(norm, space, norm.action_space)).policy
+        model, spaces = imitation_model(cfg)
+        spaces.close()
+        policy = model.policy
         optimizer = fit_optimizer(policy, dataclasses.replace(cfg, channels_last=layout))
         policy.set_training_mode(True)
         models[layout] = (policy, optimizer)
@@ -179,8 +177,8 @@ def main() -> None:
     norm = VecNormalize(DummyVecEnv([lambda: make_env(cfg.env)]), norm_obs_keys=["state"], training=False)
     space = with_map(norm.observation_space, cfg.policy.memory_map)
     data = random_dataset(space, norm.action_space, args.batches * cfg.batch_size, np.random.default_rng(0))
-    fit_times(cfg, norm, random_dataset(space, norm.action_space, 2 * cfg.batch_size, np.random.default_rng(1)))
-    times_fit = fit_times(cfg, norm, data)  # after a warm-up of two batches each
+    fit_times(cfg, random_dataset(space, norm.action_space, 2 * cfg.batch_size, np.random.default_rng(1)))
+    times_fit = fit_times(cfg, data)  # after a warm-up of two batches each
     norm.close()
     n = cfg.batch_size
     ratios = [b / a for a, b in zip(times_fit[True], times_fit[False])]

@@ -502,8 +502,6 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     wall0 = time.perf_counter()
 
     model, norm = imitation_model(cfg)
-    memory_map = cfg.policy.memory_map
-    space = model.observation_space
     base = SPLIT_FIRST_SEED["train"] + cfg.seed * TRAIN_SEED_STRIDE
 
     val_seeds = split_seeds("test", cfg.validation_episodes, IMITATION_VALIDATION_OFFSET)
@@ -512,7 +510,8 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     if cfg.dataset is not None:
         data = Dataset.load(cfg.dataset)
         stats: list[dict[str, float]] = []
-        want = space[MAP_KEY].shape if memory_map else None
+        memory_map = cfg.policy.memory_map
+        want = model.observation_space[MAP_KEY].shape if memory_map else None
         if (None if data.map is None else data.map.shape[1:]) != want:
             raise ValueError(
                 f"dataset {cfg.dataset}: memory images {None if data.map is None else data.map.shape[1:]} do not fit "
