@@ -195,6 +195,39 @@ def resolve_preset(name_or_path: str | os.PathLike[str], group: str) -> Path:
     return preset
 
 
+EXTENDS_KEY = "extends"
+"""The preset key naming another preset (or YAML path) of the same group that this one overrides."""
+
+
+def load_preset(name_or_path: str | os.PathLike[str], group: str) -> dict[str, Any]:
+    """A preset's mapping (:func:`resolve_preset`), with ``extends: OTHER`` resolved: the other preset of
+    the same group (name, or path relative to this file) is loaded first (itself maybe extending one) and
+    this file's keys are merged over it (:func:`merge`). A preset that extends itself, directly or through
+    others, is a :class:`ConfigError` naming the chain."""
+    chain: list[Path] = []
+    path = resolve_preset(name_or_path, group)
+    layers: list[dict[str, Any]] = []
+    while True:
+        path = path.resolve()
+        if path in chain:
+            names = " -> ".join(str(p) for p in [*chain, path])
+            raise ConfigError(f"{EXTENDS_KEY}: presets extend each other in a cycle: {names}")
+        chain.append(path)
+        data = load_yaml(path)
+        parent = data.pop(EXTENDS_KEY, None)
+        layers.append(data)
+        if parent is None:
+            break
+        if not isinstance(parent, str):
+            raise ConfigError(f"{path}: {EXTENDS_KEY} must be a preset name or a .yaml path, got {parent!r}")
+        relative = path.parent / parent
+        path = resolve_preset(relative if relative.suffix in (".yaml", ".yml") else parent, group)
+    out: dict[str, Any] = {}
+    for data in reversed(layers):
+        out = merge(out, data)
+    return out
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
     path = Path(path)

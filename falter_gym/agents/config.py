@@ -10,7 +10,7 @@ from typing import Any
 import yaml
 
 from falter_gym import ENV_IDS
-from falter_gym.config import ConfigError, build, load_yaml, merge, nested, param, resolve_preset
+from falter_gym.config import ConfigError, build, load_preset, merge, nested, param
 
 ALGOS = ("ppo", "sac", "td3")
 VEC_ENVS = ("subproc", "inline", "grouped", "spin", "dummy")
@@ -365,6 +365,6 @@ def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
 
 def load_run_config(cls: type, name_or_path: str, group: str, overrides: Sequence[str] | Mapping[str, Any] = ()) -> Any:
     """A preset of ``configs/<group>/`` or YAML path, merged with overrides, validated as ``cls``."""
-    data = load_yaml(resolve_preset(name_or_path, group))
+    data = load_preset(name_or_path, group)
     extra = parse_overrides(overrides) if not isinstance(overrides, Mapping) else dict(overrides)
     return build(cls, merge(data, extra))

@@ -27,7 +27,7 @@ from falter_gym.baselines.kernels import (
     rays_meet_known,
     tube_first_hit,
 )
-from falter_gym.config import build, load_yaml, param, resolve_preset
+from falter_gym.config import build, load_preset, param
 from falter_gym.envs import gridsearch
 from falter_gym.envs.route import Route
 from falter_gym.envs.sensor import depth_to_metres
@@ -253,7 +253,7 @@ class ExpertConfig:
 
 def load_expert_config(name_or_path: str = "default", **overrides: Any) -> ExpertConfig:
     """An expert preset (``configs/expert/<name>.yaml``) or YAML path, with keyword overrides."""
-    data = load_yaml(resolve_preset(name_or_path, "expert"))
+    data = load_preset(name_or_path, "expert")
     data.update(overrides)
     return build(ExpertConfig, data, prefix="expert.")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from falter_gym.config import ConfigError, build, load_yaml, merge, nested, param, resolve_preset
+from falter_gym.config import ConfigError, build, load_preset, merge, nested, param
 from falter_gym.envs.generation import CorridorConfig, RoomsConfig, WorldConfig
 from falter_gym.envs.sensor import SensorConfig
 
@@ -66,7 +66,7 @@ def load_env_config(config: str | None = "default", **overrides: Any) -> EnvConf
     """Preset (name in ``configs/env`` or YAML path) merged with keyword overrides, validated."""
     data: dict[str, Any] = {}
     if config is not None:
-        data = load_yaml(resolve_preset(config, "env"))
+        data = load_preset(config, "env")
     try:
         return build(EnvConfig, merge(data, overrides))
     except ConfigError:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from falter_gym.config import build, load_yaml, nested, param, resolve_preset
+from falter_gym.config import build, load_preset, nested, param
 
 
 @dataclass(frozen=True)
@@ -50,5 +50,4 @@ class VehicleConfig:
 
 def load_vehicle(name_or_path: str) -> VehicleConfig:
     """Load a vehicle preset by name (``configs/vehicles/<name>.yaml``) or from a YAML path."""
-    path = resolve_preset(name_or_path, "vehicles")
-    return build(VehicleConfig, load_yaml(path), prefix="vehicle.")
+    return build(VehicleConfig, load_preset(name_or_path, "vehicles"), prefix="vehicle.")

@@ -1,0 +1,60 @@
+"""Preset files: ``extends`` layering (falter_gym.config.load_preset)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from falter_gym.baselines.expert import load_expert_config
+from falter_gym.config import ConfigError, load_preset
+from falter_gym.envs.config import load_env_config
+
+
+def write(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_extends_merges_over_the_parent_chain(tmp_path):
+    write(tmp_path / "base.yaml", "a: 1\nb: 2\nnest: {x: 1, y: 2}\n")
+    write(tmp_path / "mid.yaml", "extends: base.yaml\nb: 3\nnest: {y: 5}\n")
+    child = write(tmp_path / "child.yaml", "extends: mid.yaml\nc: 4\n")
+    # Mappings merge key by key, everything else replaces; the nearest layer wins; `extends` is consumed.
+    assert load_preset(child, "expert") == {"a": 1, "b": 3, "c": 4, "nest": {"x": 1, "y": 5}}
+
+
+def test_extends_a_shipped_preset_by_name(tmp_path):
+    child = write(tmp_path / "child.yaml", "extends: default\nheight_tolerance: 0.25\n")
+    cfg, default = load_expert_config(str(child)), load_expert_config("default")
+    assert cfg.height_tolerance == 0.25
+    assert dataclasses.replace(cfg, height_tolerance=default.height_tolerance) == default
+
+
+def test_teacher_preset_is_default_with_a_wider_height_tolerance():
+    teacher, default = load_expert_config("teacher"), load_expert_config("default")
+    changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
+    assert changed == {"height_tolerance"}
+    assert teacher.height_tolerance == 0.3 > default.height_tolerance
+
+
+def test_extends_cycle_names_the_chain(tmp_path):
+    write(tmp_path / "a.yaml", "extends: b.yaml\nx: 1\n")
+    write(tmp_path / "b.yaml", "extends: a.yaml\ny: 1\n")
+    with pytest.raises(ConfigError, match=r"cycle: .*a\.yaml -> .*b\.yaml -> .*a\.yaml"):
+        load_preset(tmp_path / "a.yaml", "expert")
+
+
+def test_extends_bad_values_are_clear_errors(tmp_path):
+    with pytest.raises(ConfigError, match="extends must be a preset name or a .yaml path, got 3"):
+        load_preset(write(tmp_path / "n.yaml", "extends: 3\n"), "env")
+    with pytest.raises(ConfigError, match="unknown env preset 'nope'; allowed values: .*default"):
+        load_preset(write(tmp_path / "u.yaml", "extends: nope\n"), "env")
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_preset(write(tmp_path / "m.yaml", "extends: missing.yaml\n"), "env")
+
+
+def test_env_preset_extends_keeps_validation(tmp_path):
+    child = write(tmp_path / "env.yaml", "extends: default\nagent_hz: 7\n")
+    with pytest.raises(ConfigError, match="agent_hz"):
+        load_env_config(str(child))
