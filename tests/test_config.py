@@ -58,3 +58,16 @@ def test_env_preset_extends_keeps_validation(tmp_path):
     child = write(tmp_path / "env.yaml", "extends: default\nagent_hz: 7\n")
     with pytest.raises(ConfigError, match="agent_hz"):
         load_env_config(str(child))
+
+
+def test_dagger_teach_is_dagger_long_with_the_recipe_overrides():
+    from falter_gym.agents.config import ImitateConfig, load_run_config
+
+    teach = load_run_config(ImitateConfig, "dagger_teach", "agents")
+    long = load_run_config(
+        ImitateConfig,
+        "dagger_long",
+        "agents",
+        ["name=dagger_teach", "expert=teacher", "policy.memory_map=48", "round_epochs=1", "select_rollouts=100"],
+    )
+    assert teach == long
