@@ -1,0 +1,59 @@
+name: dagger_teach_s1
+runs_dir: /work/main/runs
+method: dagger
+env:
+  id: falter_gym/Rooms-v0
+  config: default
+  overrides: {}
+  max_episode_steps: null
+expert: teacher
+seed: 1
+policy:
+  features_dim: 128
+  cnn: nature
+  net_arch:
+  - 64
+  - 64
+  frame_stack: 1
+  memory_map: 48
+  memory_trail: false
+  action_bins: 0
+  lstm_hidden: 0
+ppo:
+  learning_rate: 0.0003
+  batch_size: 128
+  gamma: 0.99
+  n_steps: 512
+  n_epochs: 4
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  log_std_init: -0.5
+expert_episodes: 200
+dataset: null
+rounds: 12
+episodes_per_round: 100
+beta0: 0.5
+beta_decay: 0.5
+epochs: 5
+round_epochs: 1
+batch_size: 256
+learning_rate: 0.0003
+loss: gaussian
+ent_weight: 0.001
+seq_len: 32
+burn_in: 16
+augment_shift: 0
+weight_decay: 0.0001
+select_best_epoch: true
+ema_decay: 0.0
+validation_episodes: 10
+select_rollouts: 100
+select_episodes: 0
+select_max_beta: 0.05
+max_episode_steps: 450
+device: cpu
+torch_threads: 2
+channels_last: true
