@@ -3,7 +3,9 @@
 Every config class is a frozen dataclass whose fields carry a ``doc`` and, where it applies, a
 ``choices`` tuple or ``low``/``high`` bounds in their metadata. :func:`build` turns a nested mapping
 into such a dataclass and raises :class:`ConfigError` naming the dotted field and the allowed values
-for an unknown key, a wrong type or an out-of-range value.
+for an unknown key, a wrong type or an out-of-range value. A preset file may start from another
+preset of its group (``extends: NAME`` or a relative ``.yaml`` path) and override some of its keys
+(:func:`load_preset`).
 """
 
 from __future__ import annotations
