@@ -54,10 +54,15 @@ def test_extends_bad_values_are_clear_errors(tmp_path):
         load_preset(write(tmp_path / "m.yaml", "extends: missing.yaml\n"), "env")
 
 
-def test_env_preset_extends_keeps_validation(tmp_path):
-    child = write(tmp_path / "env.yaml", "extends: default\nagent_hz: 7\n")
+def test_env_preset_extends_merges_nested_keys_and_keeps_validation(tmp_path):
+    # `hard` differs from the dataclass defaults (the `default` env preset does not), so a lost parent shows.
+    child = write(tmp_path / "env.yaml", "extends: hard\nrooms: {door_width: [1.4, 1.5]}\n")
+    cfg, hard = load_env_config(str(child)), load_env_config("hard")
+    assert cfg.rooms.door_width == (1.4, 1.5) and cfg.rooms.floor_size == hard.rooms.floor_size == (20.0, 14.0)
+    assert dataclasses.replace(cfg, rooms=hard.rooms) == hard
+    bad = write(tmp_path / "bad.yaml", "extends: default\nagent_hz: 7\n")
     with pytest.raises(ConfigError, match="agent_hz"):
-        load_env_config(str(child))
+        load_env_config(str(bad))
 
 
 def test_dagger_teach_is_dagger_long_with_the_recipe_overrides():
