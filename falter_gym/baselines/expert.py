@@ -195,6 +195,13 @@ class ExpertConfig:
         25.0, "path bearing beyond which the copter mostly turns first [deg]", low=5.0, high=180.0
     )
     height_tolerance: float = param(0.15, "height error beyond which horizontal motion waits [m]", low=0.02)
+    nominal_height_tolerance: float | None = param(
+        None,
+        "height_tolerance of the mapping planner while its target is the nominal band (band_centres[0]) [m]; "
+        "the other bands keep height_tolerance, as a copter flying under a hanging or over a low obstacle has "
+        "only band_half above and below its band checked (None: height_tolerance in every band)",
+        low=0.02,
+    )
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
     base_image_wh: tuple[int, int] = param((640, 480), "image size base_rect_wh refers to [px]", low=1)
     rect_margin: float = param(1.3, "rectangle scale factor beyond the copter's size (1 = thesis)", low=0.5, high=3.0)
@@ -985,7 +992,10 @@ class FalterExpert:
         d_xy = rotate_z(steer_odom - p, -memory.yaw)
         dz = target_h - height
         bearing = math.atan2(d_xy[1], d_xy[0])
-        if abs(dz) > c.height_tolerance:
+        tolerance = c.height_tolerance
+        if memory.band == 0 and c.nominal_height_tolerance is not None:
+            tolerance = c.nominal_height_tolerance
+        if abs(dz) > tolerance:
             # Change height first, in place (the memory says this cell is free in the target band); a
             # brake after it holds the height it has reached.
             memory.brake_height = None
