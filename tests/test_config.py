@@ -38,6 +38,13 @@ def test_teacher_preset_is_default_with_a_wider_height_tolerance():
     assert teacher.height_tolerance == 0.3 > default.height_tolerance
 
 
+def test_teacher_nominal_preset_widens_the_tolerance_in_the_nominal_band_only():
+    teacher, default = load_expert_config("teacher_nominal"), load_expert_config("default")
+    changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
+    assert changed == {"nominal_height_tolerance"} and default.nominal_height_tolerance is None
+    assert teacher.nominal_height_tolerance == load_expert_config("teacher").height_tolerance == 0.3
+
+
 def test_extends_cycle_names_the_chain(tmp_path):
     write(tmp_path / "a.yaml", "extends: b.yaml\nx: 1\n")
     write(tmp_path / "b.yaml", "extends: a.yaml\ny: 1\n")
@@ -76,3 +83,13 @@ def test_dagger_teach_is_dagger_long_with_the_recipe_overrides():
         ["name=dagger_teach", "expert=teacher", "policy.memory_map=48", "round_epochs=1", "select_rollouts=100"],
     )
     assert teach == long
+
+
+def test_dagger_teach_nominal_is_dagger_teach_with_the_nominal_teacher():
+    from falter_gym.agents.config import ImitateConfig, load_run_config
+
+    nominal = load_run_config(ImitateConfig, "dagger_teach_nominal", "agents")
+    teach = load_run_config(
+        ImitateConfig, "dagger_teach", "agents", ["name=dagger_teach_nominal", "expert=teacher_nominal"]
+    )
+    assert nominal == teach

@@ -12,6 +12,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 from falter_gym.baselines import FalterExpert, load_expert_config
 from falter_gym.baselines.expert import ExpertMemory
+from falter_gym.baselines.trace import TraceStep, trace_episode
 from falter_gym.config import ConfigError
 
 #: A 14 m x 3 m corridor (cells of 0.5 m) with one pillar on the straight line from start to goal.
@@ -648,3 +649,47 @@ def test_over_low_clutter_the_copter_plans_on_in_its_own_band():
     assert on["is_success"] and not on["collision"] and steps < 400
     off, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0", partial_in_current_band=False)
     assert not off["is_success"] and steps == 450
+
+
+class _HoldHeight:
+    """A learner stand-in (SB3's ``predict``) that only changes height, to ``height`` [m], and then hovers."""
+
+    def __init__(self, height: float) -> None:
+        self.height = height
+
+    def predict(self, obs: dict, state: Any = None, episode_start: Any = None, deterministic: bool = True):
+        error = self.height - float(np.asarray(obs["state"]).reshape(-1)[10])
+        return np.array([[0.0, 0.0, float(np.clip(2.0 * error, -1.0, 1.0)), 0.0]], np.float32), state
+
+
+def _labels_at(map_text: str, height: float, steps: int, **expert_overrides: Any) -> list[TraceStep]:
+    """The default expert's (with ``expert_overrides``) decisions on the states of a copter that goes to
+    ``height`` and hovers there, from the step it is within 0.02 m of it, ``steps`` of them."""
+    env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=map_text, map_cell_size=0.5, max_episode_steps=80)
+    expert = FalterExpert.from_env(env, load_expert_config("default", **expert_overrides))
+    trace, _ = trace_episode(env, expert, 0, policy=_HoldHeight(height))
+    env.close()
+    return [s for s in trace if abs(s.position[2] - height) < 0.02][:steps]
+
+
+def test_the_nominal_height_tolerance_applies_in_the_nominal_band_only():
+    """``nominal_height_tolerance`` (configs/expert/teacher_nominal.yaml) labels a state 0.2 m below the nominal
+    band with flight on, where the default's 0.08 m asks for a climb in place. Under a hanging beam (band 1,
+    0.7 m; its lower edge 1.1 m) the copter still flies on only within 0.08 m of the band, where
+    ``height_tolerance`` 0.3 in every band flies on up to 0.3 m above it, the body's top (0.125 m above its
+    centre) near the beam's edge."""
+    wide = {"nominal_height_tolerance": 0.3}
+    default = _labels_at(PILLAR_CORRIDOR, 1.3, 5)
+    assert len(default) == 5 and all(s.mode == "climb" and s.action[0] == 0.0 and s.action[2] > 0 for s in default)
+    nominal = _labels_at(PILLAR_CORRIDOR, 1.3, 5, **wide)
+    assert len(nominal) == 5 and all(s.band == 0 and s.mode == "map" and s.action[0] > 0.3 for s in nominal)
+
+    def band1_flight_height_errors(**overrides: Any) -> list[float]:
+        env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=HANGING_BEAM, map_cell_size=0.5)
+        trace, info = trace_episode(env, FalterExpert.from_env(env, load_expert_config("default", **overrides)), 0)
+        env.close()
+        assert info["is_success"]
+        return [abs(s.position[2] - 0.7) for s in trace if s.band == 1 and s.mode == "map"]
+
+    assert max(band1_flight_height_errors(**wide)) < 0.1
+    assert max(band1_flight_height_errors(height_tolerance=0.3)) > 0.2
