@@ -202,6 +202,14 @@ class ExpertConfig:
         "only band_half above and below its band checked (None: height_tolerance in every band)",
         low=0.02,
     )
+    height_slowdown: float | None = param(
+        None,
+        "height error at which the mapping planner's horizontal motion stops [m]: from the band's tolerance "
+        "(height_tolerance, or nominal_height_tolerance in the nominal band) up to it the speed falls linearly "
+        "from full to 0 while the height changes; smooth labels for a learner (None: full speed within the "
+        "tolerance, a height change in place beyond it)",
+        low=0.02,
+    )
     base_rect_wh: tuple[int, int] = param((150, 50), "copter rectangle at base_image_wh [px] (ch. 6.1)", low=1)
     base_image_wh: tuple[int, int] = param((640, 480), "image size base_rect_wh refers to [px]", low=1)
     rect_margin: float = param(1.3, "rectangle scale factor beyond the copter's size (1 = thesis)", low=0.5, high=3.0)
@@ -995,7 +1003,8 @@ class FalterExpert:
         tolerance = c.height_tolerance
         if memory.band == 0 and c.nominal_height_tolerance is not None:
             tolerance = c.nominal_height_tolerance
-        if abs(dz) > tolerance:
+        stop_at = tolerance if c.height_slowdown is None else max(tolerance, c.height_slowdown)
+        if abs(dz) > stop_at:
             # Change height first, in place (the memory says this cell is free in the target band); a
             # brake after it holds the height it has reached.
             memory.brake_height = None
@@ -1036,6 +1045,8 @@ class FalterExpert:
         if abs(bearing) > math.radians(c.map_turn_first_deg):
             speed *= 0.2  # turn the camera toward the path before moving along it
         speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, float(np.linalg.norm(d_xy)) * 1.5))
+        if abs(dz) > tolerance:  # (height_slowdown) slower the further the height is off
+            speed *= (stop_at - abs(dz)) / (stop_at - tolerance)
         horiz = d_xy / max(float(np.linalg.norm(d_xy)), 1e-6)
         up = c.vertical_gain * dz / cam.max_speed
         yaw = c.yaw_gain * bearing / cam.max_yaw_rate
