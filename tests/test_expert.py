@@ -693,3 +693,16 @@ def test_the_nominal_height_tolerance_applies_in_the_nominal_band_only():
 
     assert max(band1_flight_height_errors(**wide)) < 0.1
     assert max(band1_flight_height_errors(height_tolerance=0.3)) > 0.2
+
+
+def test_height_slowdown_scales_the_speed_with_the_height_error():
+    """``height_slowdown`` (configs/expert/teacher_smooth.yaml): 0.2 m below the band the copter flies on at
+    (0.3 - 0.2) / (0.3 - 0.08) of the speed it flies at with a 0.3 m tolerance, with the same climb command;
+    the learner stand-in flies the same states under both."""
+    slow = _labels_at(PILLAR_CORRIDOR, 1.3, 5, height_slowdown=0.3)
+    full = _labels_at(PILLAR_CORRIDOR, 1.3, 5, height_tolerance=0.3)
+    assert len(slow) == len(full) == 5
+    for s, f in zip(slow, full):
+        assert s.mode == f.mode == "map" and s.position == f.position
+        assert s.action[2] == pytest.approx(f.action[2]) and s.action[2] > 0
+        assert 0.3 < s.action[0] / f.action[0] < 0.6
