@@ -78,6 +78,7 @@ def test_every_compare_config_loads_and_names_policy_specs(path: Path) -> None:
         ("results-session24", "session24"),
         ("results-session25", "session25"),
         ("results-session26", "session26"),
+        ("results-session27", "session27"),
     ],
 )
 def test_readme_results_table_is_the_committed_compare_output(marker: str, report: str) -> None:
