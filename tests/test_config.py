@@ -45,6 +45,12 @@ def test_teacher_nominal_preset_widens_the_tolerance_in_the_nominal_band_only():
     assert teacher.nominal_height_tolerance == load_expert_config("teacher").height_tolerance == 0.3
 
 
+def test_teacher_smooth_preset_is_teacher_nominal_with_a_height_slowdown():
+    smooth, nominal = load_expert_config("teacher_smooth"), load_expert_config("teacher_nominal")
+    assert load_expert_config("default").height_slowdown is None
+    assert dataclasses.replace(smooth, height_slowdown=None) == nominal and smooth.height_slowdown == 0.3
+
+
 def test_extends_cycle_names_the_chain(tmp_path):
     write(tmp_path / "a.yaml", "extends: b.yaml\nx: 1\n")
     write(tmp_path / "b.yaml", "extends: a.yaml\ny: 1\n")
@@ -85,7 +91,7 @@ def test_dagger_teach_is_dagger_long_with_the_recipe_overrides():
     assert teach == long
 
 
-def test_dagger_teach_nominal_is_dagger_teach_with_the_nominal_teacher():
+def test_dagger_teach_nominal_and_smooth_are_dagger_teach_with_their_teachers():
     from falter_gym.agents.config import ImitateConfig, load_run_config
 
     nominal = load_run_config(ImitateConfig, "dagger_teach_nominal", "agents")
