@@ -94,8 +94,7 @@ def test_dagger_teach_is_dagger_long_with_the_recipe_overrides():
 def test_dagger_teach_nominal_and_smooth_are_dagger_teach_with_their_teachers():
     from falter_gym.agents.config import ImitateConfig, load_run_config
 
-    nominal = load_run_config(ImitateConfig, "dagger_teach_nominal", "agents")
-    teach = load_run_config(
-        ImitateConfig, "dagger_teach", "agents", ["name=dagger_teach_nominal", "expert=teacher_nominal"]
-    )
-    assert nominal == teach
+    for name in ("nominal", "smooth"):
+        run = load_run_config(ImitateConfig, f"dagger_teach_{name}", "agents")
+        overrides = [f"name=dagger_teach_{name}", f"expert=teacher_{name}"]
+        assert run == load_run_config(ImitateConfig, "dagger_teach", "agents", overrides)
