@@ -3,6 +3,7 @@
 # full speed within the default's 0.08 m, no horizontal motion beyond 0.3 m and a linear slowdown between:
 # smooth labels where teacher_nominal.yaml labels a stop and teacher.yaml flight on at full speed (10 of
 # the 23 collisions of the teacher-taught seed 0 on the 100 test episodes were with hanging obstacles,
-# most in band 1: `falter trace 1000000 --episodes 100 --policy runs/dagger_teach_s0/model.zip`).
+# most in band 1: `falter trace 1000000 --episodes 100 --every 100000
+# --policy runs/dagger_teach_s0/model.zip`, README "Session 27").
 extends: teacher_nominal
 height_slowdown: 0.3

@@ -1045,7 +1045,7 @@ class FalterExpert:
         if abs(bearing) > math.radians(c.map_turn_first_deg):
             speed *= 0.2  # turn the camera toward the path before moving along it
         speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, float(np.linalg.norm(d_xy)) * 1.5))
-        if abs(dz) > tolerance:  # (height_slowdown) slower the further the height is off
+        if abs(dz) > tolerance:  # height_slowdown: tolerance < |dz| <= stop_at here, slower the further off
             speed *= (stop_at - abs(dz)) / (stop_at - tolerance)
         horiz = d_xy / max(float(np.linalg.norm(d_xy)), 1e-6)
         up = c.vertical_gain * dz / cam.max_speed
