@@ -289,6 +289,18 @@ class ImitateConfig:
         0.05, "select_rollouts: only learners whose rollouts the expert flew this share of at most", low=0.0, high=1.0
     )
     max_episode_steps: int = param(450, "cap on the steps of one collected (and validation) episode", low=1)
+    takeover_clearance: float | None = param(
+        None,
+        "DAgger rollouts (the rounds' and select_rollouts'): the expert flies instead of the learner for "
+        "takeover_steps steps once the copter's guard cylinder, now or takeover_lookahead s ahead at its velocity, "
+        "comes within this gap [m] of an obstacle (the world's primitives: privileged, collection only, "
+        "as HG-DAgger's human who takes the controls), so that the learner's episode goes on past the collision "
+        "it was heading for and the states after it are labelled too; a rollout with a takeover counts as no "
+        "success (select_rollouts). None: off",
+        low=0.0,
+    )
+    takeover_lookahead: float = param(0.5, "takeover_clearance: the look ahead at the copter's velocity [s]", low=0.0)
+    takeover_steps: int = param(15, "takeover_clearance: steps the expert flies per takeover", low=1)
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
     channels_last: bool = param(

@@ -64,6 +64,7 @@ from falter_gym.agents.selection import (
 from falter_gym.agents.stacking import stack_dataset, stacked_space
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
 from falter_gym.config import atomic_write_text, save_yaml
+from falter_gym.envs.primitives import body_gap
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
 #: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory).
@@ -132,6 +133,35 @@ class Dataset:
         return out
 
 
+@dataclass(frozen=True)
+class Takeover:
+    """When the expert takes the controls from a DAgger learner (``ImitateConfig.takeover_clearance``):
+    once the copter's guard cylinder, now or ``lookahead`` s ahead at its velocity, comes within ``clearance``
+    [m] of a primitive (:func:`falter_gym.envs.primitives.body_gap`), for ``steps`` steps. It reads the
+    world's true primitives: collection only."""
+
+    clearance: float
+    """[m] between the guard cylinder and the nearest primitive (below 0: contact)."""
+    lookahead: float
+    """[s] along the copter's current velocity."""
+    steps: int
+
+    @classmethod
+    def of(cls, cfg: ImitateConfig) -> Takeover | None:
+        if cfg.takeover_clearance is None:
+            return None
+        return cls(cfg.takeover_clearance, cfg.takeover_lookahead, cfg.takeover_steps)
+
+    def due(self, env: Any, info: dict[str, Any]) -> bool:
+        """Whether the copter of ``env`` (a falter env, maybe wrapped) at ``info``'s ``position`` and
+        ``velocity`` [m, m/s] is this close to its world's primitives."""
+        base = env.unwrapped
+        p = np.asarray(info["position"], float)
+        points = np.stack([p, p + self.lookahead * np.asarray(info["velocity"], float)])
+        gap = body_gap(points, base.world.primitives, base.vehicle.guard_radius, base.vehicle.body_height / 2.0)
+        return bool(gap.min() < self.clearance)
+
+
 def collect(
     env_spec: Any,
     expert_preset: str,
@@ -141,13 +171,16 @@ def collect(
     mix_seed: int,
     memory_map: int,
     memory_trail: bool,
+    takeover: Takeover | None,
     seeds: list[int],
 ) -> tuple[Dataset, list[dict[str, float]]]:
     """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
     (``learner_path``, an SB3 zip, fed every observation so that its recurrent state spans the episode);
     every observation is labelled with the expert's action. With ``memory_map`` > 0 the memory image of
     that side [px] is recorded with every step (and given to the learner, which reads the same one), with
-    the trail channel if ``memory_trail``."""
+    the trail channel if ``memory_trail``. With ``takeover`` (and a learner) the expert also flies the
+    ``takeover.steps`` steps after each state :meth:`Takeover.due` flags; such an episode's ``success`` is
+    0 (``assisted_success``: whether it reached the goal all the same; ``takeovers``: how often)."""
     from falter_gym.baselines import FalterExpert
 
     torch.set_num_threads(1)
@@ -160,10 +193,10 @@ def collect(
         stats = []
         for seed in seeds:
             rng = np.random.default_rng([mix_seed, seed])
-            obs, _ = env.reset(seed=seed)
+            obs, info = env.reset(seed=seed)
             depth, state, action, images = [], [], [], []
             memory, lstate, start, maps = None, None, np.array([True]), None
-            done, steps, info = False, 0, {}
+            done, steps, taken, expert_left = False, 0, 0, 0
             while not done and steps < max_steps:
                 label, memory = expert.predict(obs, memory, start)
                 label = np.clip(np.asarray(label, np.float32), -1.0, 1.0)
@@ -177,8 +210,11 @@ def collect(
                     # The learner sees every frame, also those the expert flies, so that its frame stack
                     # and memory hold the whole episode, as when it flies alone.
                     learned, lstate = learner.predict(seen, lstate, start, deterministic=True)
-                    if rng.random() >= beta:
+                    if takeover is not None and not expert_left and takeover.due(env, info):
+                        expert_left, taken = takeover.steps, taken + 1
+                    if rng.random() >= beta and not expert_left:
                         act = learned
+                    expert_left = max(expert_left - 1, 0)
                 start = np.array([False])
                 depth.append(obs["depth"])
                 state.append(obs["state"])
@@ -195,7 +231,10 @@ def collect(
                     np.stack(images) if mapper is not None else None,
                 )
             )
-            stats.append({"seed": seed, "steps": steps, "success": float(info.get("is_success", False))})
+            success = float(info.get("is_success", False))
+            stats.append({"seed": seed, "steps": steps, "success": success if not taken else 0.0})
+            if takeover is not None and learner is not None:
+                stats[-1].update(assisted_success=success, takeovers=taken)
         return Dataset.join(parts), stats
     finally:
         env.close()
@@ -204,9 +243,10 @@ def collect(
 def collect_parallel(
     cfg: ImitateConfig, seeds: list[int], beta: float, learner_path: str | None, workers: int
 ) -> tuple[Dataset, list[dict[str, float]]]:
+    takeover = Takeover.of(cfg)
     parts = map_seed_chunks(
         collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed,
-        cfg.policy.memory_map, cfg.policy.memory_trail,
+        cfg.policy.memory_map, cfg.policy.memory_trail, takeover,
     )  # fmt: skip
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 

@@ -114,21 +114,41 @@ def box_corners_xy(box: np.ndarray) -> np.ndarray:
     return local @ rot.T + np.array([cx, cy])
 
 
-def primitive_distances(points: np.ndarray, prims: Primitives) -> tuple[np.ndarray, np.ndarray]:
-    """Distance [m] from each point ``(T, 3)`` to the surface of each box ``(T, n_boxes)`` (rotated about z)
-    and of each upright cylinder ``(T, n_cylinders)``; 0 inside a primitive."""
+def _outside(points: np.ndarray, prims: Primitives) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """How far [m] each point ``(T, 3)`` lies outside each primitive, per axis: for the boxes
+    ``(T, n_boxes, 3)`` along the box's own (yawed) axes, for the cylinders radially ``(T, n_cylinders)``
+    and vertically ``(T, n_cylinders)``; 0 where inside the primitive's extent along that axis."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    box_d, cyl_d = np.zeros((len(pts), prims.n_boxes)), np.zeros((len(pts), prims.n_cylinders))
+    box_out = np.zeros((len(pts), prims.n_boxes, 3))
+    radial, vertical = np.zeros((len(pts), prims.n_cylinders)), np.zeros((len(pts), prims.n_cylinders))
     boxes = prims.boxes
     if len(boxes):
         rel = pts[:, None, :] - boxes[None, :, :3]
         c, s = np.cos(boxes[:, 6]), np.sin(boxes[:, 6])
         local = np.stack([c * rel[..., 0] + s * rel[..., 1], -s * rel[..., 0] + c * rel[..., 1], rel[..., 2]], -1)
-        outside = np.maximum(np.abs(local) - boxes[None, :, 3:6], 0.0)
-        box_d = np.linalg.norm(outside, axis=-1)
+        box_out = np.maximum(np.abs(local) - boxes[None, :, 3:6], 0.0)
     cyl = prims.cylinders
     if len(cyl):
         radial = np.hypot(pts[:, None, 0] - cyl[None, :, 0], pts[:, None, 1] - cyl[None, :, 1]) - cyl[None, :, 3]
         vertical = np.abs(pts[:, None, 2] - cyl[None, :, 2]) - cyl[None, :, 4]
-        cyl_d = np.hypot(np.maximum(radial, 0.0), np.maximum(vertical, 0.0))
-    return box_d, cyl_d
+        radial, vertical = np.maximum(radial, 0.0), np.maximum(vertical, 0.0)
+    return box_out, radial, vertical
+
+
+def primitive_distances(points: np.ndarray, prims: Primitives) -> tuple[np.ndarray, np.ndarray]:
+    """Distance [m] from each point ``(T, 3)`` to the surface of each box ``(T, n_boxes)`` (rotated about z)
+    and of each upright cylinder ``(T, n_cylinders)``; 0 inside a primitive."""
+    box_out, radial, vertical = _outside(points, prims)
+    return np.linalg.norm(box_out, axis=-1), np.hypot(radial, vertical)
+
+
+def body_gap(points: np.ndarray, prims: Primitives, radius: float, half_height: float) -> np.ndarray:
+    """The gap [m] between an upright cylinder of ``radius`` and ``half_height`` [m] centred at each point
+    ``(T, 3)`` (the copter's guard cylinder) and the nearest primitive, ``(T,)``: per primitive the larger of
+    the horizontal gap (footprint distance minus ``radius``) and the vertical gap (minus ``half_height``).
+    Both are prisms along z, so a gap below 0 is exactly an overlap; ``inf`` without primitives."""
+    box_out, radial, vertical = _outside(points, prims)
+    box_gap = np.maximum(np.hypot(box_out[..., 0], box_out[..., 1]) - radius, box_out[..., 2] - half_height)
+    cyl_gap = np.maximum(radial - radius, vertical - half_height)
+    every = np.hstack([box_gap, cyl_gap])
+    return every.min(axis=1) if every.shape[1] else np.full(len(every), np.inf)
