@@ -535,3 +535,49 @@ def test_laplace_run_selects_epochs_by_the_absolute_error_and_logs_both_errors(t
     assert log["val_error"] == pytest.approx(squared, abs=0)
     assert log["val_abs_error"] == pytest.approx(absolute, abs=0)
     assert absolute == pytest.approx(min(log["epoch_val_error"]), abs=0) and squared != absolute
+
+
+def test_takeover_is_due_when_the_guard_cylinder_comes_within_the_clearance_now_or_ahead() -> None:
+    """A wall whose face is 1 m ahead of the copter's centre: a gap of 1 - 0.38 = 0.62 m now; at 1.2 m/s,
+    0.5 s ahead, 0.02 m (within 0.05 m); flying away or looking 0 s ahead, none."""
+    from types import SimpleNamespace
+
+    from falter_gym.agents.imitate import Takeover
+    from falter_gym.envs.primitives import Kind, Primitives
+    from falter_gym.envs.vehicle import VehicleConfig
+
+    prims = Primitives()
+    prims.add_box((2.0, 0.0, 1.5), (1.0, 3.0, 1.5), Kind.WALL)
+    base = SimpleNamespace(world=SimpleNamespace(primitives=prims), vehicle=VehicleConfig())
+    env = SimpleNamespace(unwrapped=base)
+    take = Takeover(clearance=0.05, lookahead=0.5, steps=15)
+    at = {"position": [0.0, 0.0, 1.5]}
+    assert not take.due(env, {**at, "velocity": [0.0, 0.0, 0.0]})
+    assert take.due(env, {**at, "velocity": [1.2, 0.0, 0.0]})
+    assert not take.due(env, {**at, "velocity": [-1.2, 0.0, 0.0]})
+    assert not Takeover(0.05, 0.0, 15).due(env, {**at, "velocity": [1.2, 0.0, 0.0]})
+    assert Takeover(0.7, 0.0, 15).due(env, {**at, "velocity": [0.0, 0.0, 0.0]})
+
+
+class _FlySideways:
+    """A stand-in learner that flies to its left at full speed, into the hall's side wall."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):  # noqa: ANN001, ANN201
+        return np.array([0.0, 1.0, 0.0, 0.0], np.float32), None
+
+
+def test_with_takeover_the_expert_saves_a_learner_flying_into_a_wall(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without a takeover the sideways flier collides with the hall's wall within the episode; with one the
+    expert takes the controls before each contact, the episode goes on without a collision (every step
+    labelled), and it counts as no success however it ends."""
+    from falter_gym.agents import imitate as imitate_module
+    from falter_gym.agents.imitate import Takeover, collect
+
+    monkeypatch.setattr(imitate_module.SB3Policy, "load", staticmethod(lambda path, env: _FlySideways()))
+    spec = EnvSpec(**HALL_ENV)
+    plain, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, [0])
+    assert plain_stats[0]["collision"] == 1.0 and plain_stats[0]["steps"] < 60
+    assert "takeovers" not in plain_stats[0]
+    taken, stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, Takeover(0.05, 0.5, 15), [0])
+    assert stats[0]["collision"] == 0.0 and stats[0]["takeovers"] >= 2
+    assert stats[0]["success"] == 0.0 and len(taken) == stats[0]["steps"] > plain_stats[0]["steps"]

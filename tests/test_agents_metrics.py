@@ -18,7 +18,7 @@ from falter_gym.agents.metrics import (
     summarise,
     surface_distance,
 )
-from falter_gym.envs.primitives import Kind, Primitives
+from falter_gym.envs.primitives import Kind, Primitives, body_gap
 
 
 def episode(
@@ -108,3 +108,31 @@ def test_paired_successes_hand_counted() -> None:
     assert paired_successes(b, a) == {"both": 1, "only_a": 1, "only_b": 2, "neither": 1}
     with pytest.raises(ValueError, match="equally long"):
         paired_successes(a, b[:4])
+
+
+def test_body_gap_of_the_guard_cylinder_hand_computed() -> None:
+    """The gap between an upright cylinder (radius 0.38 m, half height 0.125 m) and the nearest primitive:
+    the larger of the horizontal and the vertical gap, below 0 exactly where the two overlap."""
+    prims = Primitives()
+    prims.add_box((0.0, 0.0, 1.0), (1.0, 0.5, 1.0), Kind.BOX, 0.0, 0)  # x -1..1, y -0.5..0.5, z 0..2
+    prims.add_cylinder((5.0, 0.0, 1.5), 0.25, 1.5, Kind.PILLAR, 1)  # z 0..3
+    pts = np.array(
+        [
+            [2.0, 0.0, 1.0],  # beside the box: 1.0 - 0.38
+            [1.3, 0.9, 1.0],  # beside its corner: hypot(0.3, 0.4) - 0.38
+            [0.0, 0.0, 2.2],  # above it: 0.2 - 0.125
+            [0.0, 0.0, 2.1],  # the body's bottom 0.025 m into its top
+            [5.5, 0.0, 1.0],  # 0.13 m into the pillar sideways, the body's whole 0.125 m vertically: the larger
+            [5.0, 0.7, 3.1],  # beside the pillar, above its top: the horizontal gap 0.7 - 0.25 - 0.38 decides
+        ]
+    )
+    np.testing.assert_allclose(body_gap(pts, prims, 0.38, 0.125), [0.62, 0.12, 0.075, -0.025, -0.125, 0.07], atol=1e-12)
+    rot = Primitives()
+    rot.add_box((0.0, 0.0, 1.0), (1.0, 0.5, 1.0), Kind.BOX, math.pi / 2, 0)  # x -0.5..0.5, y -1..1
+    np.testing.assert_allclose(body_gap(np.array([[0.0, 1.5, 1.0], [0.9, 0.0, 1.0]]), rot, 0.38, 0.125), [0.12, 0.02])
+    assert body_gap(pts[:2], Primitives(), 0.38, 0.125).tolist() == [math.inf, math.inf]
+    # A point body: the larger axis gap, between the Euclidean distance / sqrt(2) and that distance.
+    rng = np.random.default_rng(0)
+    cloud = rng.uniform([-3.0, -3.0, -1.0], [8.0, 3.0, 4.0], size=(200, 3))
+    gap, dist = body_gap(cloud, prims, 0.0, 0.0), surface_distance(cloud, prims)
+    assert np.all(gap <= dist + 1e-12) and np.all(gap >= dist / math.sqrt(2.0) - 1e-12)

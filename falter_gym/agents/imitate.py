@@ -232,7 +232,8 @@ def collect(
                 )
             )
             success = float(info.get("is_success", False))
-            stats.append({"seed": seed, "steps": steps, "success": success if not taken else 0.0})
+            stats.append({"seed": seed, "steps": steps, "success": success if not taken else 0.0,
+                          "collision": float(info.get("collision", False))})  # fmt: skip
             if takeover is not None and learner is not None:
                 stats[-1].update(assisted_success=success, takeovers=taken)
         return Dataset.join(parts), stats
