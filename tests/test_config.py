@@ -98,3 +98,14 @@ def test_dagger_teach_nominal_and_smooth_are_dagger_teach_with_their_teachers():
         run = load_run_config(ImitateConfig, f"dagger_teach_{name}", "agents")
         overrides = [f"name=dagger_teach_{name}", f"expert=teacher_{name}"]
         assert run == load_run_config(ImitateConfig, "dagger_teach", "agents", overrides)
+
+
+def test_dagger_teach_takeover_is_dagger_teach_with_the_takeover():
+    from falter_gym.agents.config import ImitateConfig, load_run_config
+
+    run = load_run_config(ImitateConfig, "dagger_teach_takeover", "agents")
+    overrides = ["name=dagger_teach_takeover", "takeover_clearance=0.05"]
+    assert run == load_run_config(ImitateConfig, "dagger_teach", "agents", overrides)
+    assert (run.takeover_lookahead, run.takeover_steps) == (0.5, 15)
+    with pytest.raises(ConfigError, match="takeover_clearance"):
+        load_run_config(ImitateConfig, "dagger_teach", "agents", ["takeover_clearance=-0.1"])
