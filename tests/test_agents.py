@@ -16,8 +16,10 @@ from falter_gym.agents.config import CompareConfig, EnvSpec, ImitateConfig, Trai
 from falter_gym.agents.imitate import Dataset, imitate
 from falter_gym.agents.policies import ModelFileError, SB3Policy, vecnormalize_path
 from falter_gym.agents.train import latest_checkpoint, save_model, train
+from falter_gym.baselines.expert import ExpertConfig, load_expert_config
 from falter_gym.cli import main
 from falter_gym.config import ConfigError, build, load_yaml
+from falter_gym.envs.config import EnvConfig
 from tests.conftest import HALL
 
 HALL_ENV = {
@@ -43,7 +45,7 @@ def test_train_writes_a_model_that_loads_and_predicts_and_resume_continues(tmp_p
     cfg = train_cfg(tmp_path)
     path = train(cfg)
     run = path.parent
-    assert {"config.yaml", "model.zip", "model_vecnormalize.pkl", "train_summary.json", "progress.csv"} <= {
+    assert {"config.yaml", "env.yaml", "model.zip", "model_vecnormalize.pkl", "train_summary.json", "progress.csv"} <= {
         p.name for p in run.iterdir()
     }
     assert list(run.glob("events.out.tfevents.*"))  # TensorBoard
@@ -118,7 +120,12 @@ def imitate_cfg(tmp_path: Path, **extra: object) -> ImitateConfig:
 
 
 def test_bc_lowers_held_out_action_error_and_dagger_aggregates(tmp_path: Path) -> None:
-    path = imitate(imitate_cfg(tmp_path))
+    path = imitate(imitate_cfg(tmp_path, expert="teacher"))
+    # Beside config.yaml, which names the presets, the values they resolved to.
+    assert build(ExpertConfig, load_yaml(path.with_name("expert.yaml"))) == load_expert_config("teacher")
+    assert build(ExpertConfig, load_yaml(path.with_name("expert.yaml"))) != load_expert_config("default")
+    env_cfg = build(EnvConfig, load_yaml(path.with_name("env.yaml")))
+    assert (env_cfg.scenario, env_cfg.map_text, env_cfg.map_cell_size) == ("map", HALL, 0.5)
     log = json.loads(path.with_name("imitation_log.json").read_text())
     assert log[0]["val_error"] < 0.5 * log[0]["untrained_val_error"]
     data = Dataset.load(path.with_name("dataset.npz"))

@@ -121,6 +121,8 @@ def test_dagger_selects_on_held_out_worlds_and_falter_select_repeats_it_on_the_f
     assert (out / "model.zip").read_bytes() == chosen.read_bytes()
     resolved = load_run_config(ImitateConfig, str(out / "config.yaml"), "agents")
     assert (resolved.name, resolved.select_episodes, resolved.rounds) == ("val_again", 2, 3)
+    for saved in ("env.yaml", "expert.yaml"):  # the run's resolved presets come along
+        assert (out / saved).read_bytes() == (run / saved).read_bytes()
     new_summary = json.loads((out / "train_summary.json").read_text())
     assert new_summary["wall_time_s"] == pytest.approx(summary["wall_time_s"] + again["wall_time_s"])
     assert new_summary["selected_from"] == str(run)

@@ -21,6 +21,9 @@ SPLITS = ("train", "test")
 #: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
 SPLIT_FIRST_SEED = {"train": 0, "test": 1_000_000}
 SPLIT_SIZE = 1_000_000
+#: Beside a run's ``config.yaml`` (which names the env and expert presets): the values they resolved to.
+RESOLVED_ENV_FILE = "env.yaml"
+RESOLVED_EXPERT_FILE = "expert.yaml"
 #: Held-out worlds watched during training (EvalCallback) start at this offset into the test split, so
 #: they never overlap the reported evaluations (``falter compare`` / ``evaluate`` start at offset 0).
 TRAINING_EVAL_OFFSET = 500_000

@@ -12,6 +12,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec
 from falter_gym.agents.memory import MemoryMapObservation
 from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
+from falter_gym.config import save_yaml
 
 
 class SplitSeeds(gym.Wrapper):
@@ -59,6 +60,16 @@ def make_env(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
         config=spec.config,
         **dict(spec.overrides),
     )
+
+
+def save_resolved_env(spec: EnvSpec, path: str | os.PathLike[str]) -> None:
+    """The env config ``spec`` resolves to (its preset, the id's registered arguments and the overrides:
+    the built env's own ``cfg``), as YAML at ``path``, atomically."""
+    env = make_env(spec)
+    try:
+        save_yaml(env.unwrapped.cfg, path)
+    finally:
+        env.close()
 
 
 def _factory(

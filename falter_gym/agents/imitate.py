@@ -40,9 +40,16 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNorm
 from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
 
 from falter_gym.agents.augment import random_shift
-from falter_gym.agents.config import IMITATION_VALIDATION_OFFSET, SPLIT_FIRST_SEED, ImitateConfig, TrainConfig
+from falter_gym.agents.config import (
+    IMITATION_VALIDATION_OFFSET,
+    RESOLVED_ENV_FILE,
+    RESOLVED_EXPERT_FILE,
+    SPLIT_FIRST_SEED,
+    ImitateConfig,
+    TrainConfig,
+)
 from falter_gym.agents.discrete import binned_space, from_bins, space_bins, to_bins
-from falter_gym.agents.envs import make_env
+from falter_gym.agents.envs import make_env, save_resolved_env
 from falter_gym.agents.evaluation import map_seed_chunks, split_seeds
 from falter_gym.agents.memory import MAP_KEY, MemoryMapper, with_map
 from falter_gym.agents.policies import SB3Policy, vecnormalize_path
@@ -537,6 +544,10 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         raise FileExistsError(f"{out} already holds a model; pick another name=")
     out.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, out / "config.yaml")
+    from falter_gym.baselines.expert import load_expert_config
+
+    save_resolved_env(cfg.env, out / RESOLVED_ENV_FILE)
+    save_yaml(load_expert_config(cfg.expert), out / RESOLVED_EXPERT_FILE)
     rng = np.random.default_rng(cfg.seed)
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.torch_threads)

@@ -33,7 +33,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from falter_gym.agents.config import TRAINING_EVAL_OFFSET, EnvSpec, ImitateConfig, load_run_config
+from falter_gym.agents.config import (
+    RESOLVED_ENV_FILE,
+    RESOLVED_EXPERT_FILE,
+    TRAINING_EVAL_OFFSET,
+    EnvSpec,
+    ImitateConfig,
+    load_run_config,
+)
 from falter_gym.agents.evaluation import evaluate, split_seeds
 from falter_gym.agents.policies import vecnormalize_path
 from falter_gym.config import atomic_write_bytes, atomic_write_text, save_yaml
@@ -133,8 +140,8 @@ def select_run(run: Path, episodes: int, name: str, workers: int = 1) -> Path:
     """``select_episodes`` applied to the finished DAgger run ``run``, which kept its rounds (trained with
     ``select_rollouts`` or ``select_episodes``): a new run folder ``name`` beside it with ``model.zip`` (the
     pick, copied from ``run/rounds/``), :data:`VALIDATION_FILE`, ``config.yaml`` (``run``'s with
-    ``name`` and ``select_episodes``: the config one ``falter imitate`` making this pick would have run), and
-    ``train_summary.json`` (``run``'s, its wall time plus the selection's). Returns the model's path."""
+    ``name`` and ``select_episodes``: the config one ``falter imitate`` making this pick would have run),
+    ``run``'s resolved env and expert configs (where it saved them), and ``train_summary.json`` (``run``'s, its wall time plus the selection's). Returns the model's path."""
     run = Path(run)
     for needed in ("config.yaml", "imitation_log.json", "train_summary.json"):
         if not (run / needed).is_file():
@@ -155,6 +162,9 @@ def select_run(run: Path, episodes: int, name: str, workers: int = 1) -> Path:
     save_yaml(
         dataclasses.replace(cfg, name=name, runs_dir=str(run.parent), select_episodes=episodes), out / "config.yaml"
     )
+    for resolved in (RESOLVED_ENV_FILE, RESOLVED_EXPERT_FILE):
+        if (run / resolved).is_file():
+            atomic_write_bytes(out / resolved, (run / resolved).read_bytes())
     atomic_write_text(out / VALIDATION_FILE, json.dumps(result, indent=2))
     install_model(kept_model(kept, result["selected"]), out)
     summary = json.loads((run / "train_summary.json").read_text())

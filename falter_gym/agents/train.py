@@ -27,8 +27,8 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, Check
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from falter_gym.agents.config import TRAINING_EVAL_OFFSET, TrainConfig
-from falter_gym.agents.envs import make_vec_env
+from falter_gym.agents.config import RESOLVED_ENV_FILE, TRAINING_EVAL_OFFSET, TrainConfig
+from falter_gym.agents.envs import make_vec_env, save_resolved_env
 from falter_gym.agents.networks import DictExtractor
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
 from falter_gym.config import ConfigError, atomic_write_text, save_yaml, to_dict
@@ -179,6 +179,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         raise FileExistsError(f"{out} already holds a trained model; pick another name= or pass --resume")
     out.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, out / "config.yaml")
+    save_resolved_env(cfg.env, out / RESOLVED_ENV_FILE)
     th.set_num_threads(cfg.torch_threads)
     summary_path = out / "train_summary.json"
     previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
