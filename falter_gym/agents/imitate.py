@@ -539,13 +539,13 @@ def imitation_model(cfg: ImitateConfig) -> tuple[BaseAlgorithm, VecNormalize]:
 
 def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     """Run BC or DAgger per ``cfg``; returns the saved model's path."""
+    from falter_gym.baselines.expert import load_expert_config  # (the expert loads lazily, as in collect)
+
     out = Path(cfg.runs_dir) / cfg.name
     if (out / "model.zip").exists():
         raise FileExistsError(f"{out} already holds a model; pick another name=")
     out.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, out / "config.yaml")
-    from falter_gym.baselines.expert import load_expert_config
-
     save_resolved_env(cfg.env, out / RESOLVED_ENV_FILE)
     save_yaml(load_expert_config(cfg.expert), out / RESOLVED_EXPERT_FILE)
     rng = np.random.default_rng(cfg.seed)

@@ -141,7 +141,8 @@ def select_run(run: Path, episodes: int, name: str, workers: int = 1) -> Path:
     ``select_rollouts`` or ``select_episodes``): a new run folder ``name`` beside it with ``model.zip`` (the
     pick, copied from ``run/rounds/``), :data:`VALIDATION_FILE`, ``config.yaml`` (``run``'s with
     ``name`` and ``select_episodes``: the config one ``falter imitate`` making this pick would have run),
-    ``run``'s resolved env and expert configs (where it saved them), and ``train_summary.json`` (``run``'s, its wall time plus the selection's). Returns the model's path."""
+    ``run``'s resolved env and expert configs (where it saved them), and ``train_summary.json`` (``run``'s,
+    its wall time plus the selection's). Returns the model's path."""
     run = Path(run)
     for needed in ("config.yaml", "imitation_log.json", "train_summary.json"):
         if not (run / needed).is_file():
