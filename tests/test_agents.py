@@ -582,7 +582,7 @@ def test_with_takeover_the_expert_saves_a_learner_flying_into_a_wall(monkeypatch
 
     monkeypatch.setattr(imitate_module.SB3Policy, "load", staticmethod(lambda path, env: _FlySideways()))
     spec = EnvSpec(**HALL_ENV)
-    plain, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, [0])
+    _, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, [0])
     assert plain_stats[0]["collision"] == 1.0 and plain_stats[0]["steps"] < 60
     assert "takeovers" not in plain_stats[0]
     taken, stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, Takeover(0.05, 0.5, 15), [0])

@@ -114,7 +114,7 @@ def box_corners_xy(box: np.ndarray) -> np.ndarray:
     return local @ rot.T + np.array([cx, cy])
 
 
-def _outside(points: np.ndarray, prims: Primitives) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _outside(points: np.ndarray, prims: Primitives) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """How far [m] each point ``(T, 3)`` lies outside each primitive, per axis: for the boxes
     ``(T, n_boxes, 3)`` along the box's own (yawed) axes, for the cylinders radially ``(T, n_cylinders)``
     and vertically ``(T, n_cylinders)``; 0 where inside the primitive's extent along that axis."""
