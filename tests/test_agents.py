@@ -582,9 +582,95 @@ def test_with_takeover_the_expert_saves_a_learner_flying_into_a_wall(monkeypatch
 
     monkeypatch.setattr(imitate_module.SB3Policy, "load", staticmethod(lambda path, env: _FlySideways()))
     spec = EnvSpec(**HALL_ENV)
-    _, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, [0])
+    _, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, None, [0])
     assert plain_stats[0]["collision"] == 1.0 and plain_stats[0]["steps"] < 60
     assert "takeovers" not in plain_stats[0]
-    taken, stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, Takeover(0.05, 0.5, 15), [0])
+    taken, stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, Takeover(0.05, 0.5, 15), None, [0])
     assert stats[0]["collision"] == 0.0 and stats[0]["takeovers"] >= 2
     assert stats[0]["success"] == 0.0 and len(taken) == stats[0]["steps"] > plain_stats[0]["steps"]
+
+
+def test_clearance_weights_are_hand_computed() -> None:
+    """1 + weight * clip(1 - gap / band, 0, 1): band 0.25 m, weight 4."""
+    from falter_gym.agents.imitate import clearance_weights
+
+    got = clearance_weights(np.array([0.5, 0.25, 0.125, 0.0, -0.1]), 4.0, 0.25)
+    np.testing.assert_allclose(got, [1.0, 1.0, 3.0, 5.0, 5.0])
+
+
+def test_guard_gap_is_the_least_of_now_and_ahead() -> None:
+    """The wall of the takeover test (face 1 m ahead, guard radius 0.38 m): 0.62 m now; 0.5 s ahead at
+    1.2 m/s, 0.02 m; flying away, still 0.62 m (now is the nearer)."""
+    from types import SimpleNamespace
+
+    from falter_gym.agents.imitate import guard_gap
+    from falter_gym.envs.primitives import Kind, Primitives
+    from falter_gym.envs.vehicle import VehicleConfig
+
+    prims = Primitives()
+    prims.add_box((2.0, 0.0, 1.5), (1.0, 3.0, 1.5), Kind.WALL)
+    env = SimpleNamespace(unwrapped=SimpleNamespace(world=SimpleNamespace(primitives=prims), vehicle=VehicleConfig()))
+    at = {"position": [0.0, 0.0, 1.5]}
+    assert guard_gap(env, {**at, "velocity": [0.0, 0.0, 0.0]}, 0.5) == pytest.approx(0.62)
+    assert guard_gap(env, {**at, "velocity": [1.2, 0.0, 0.0]}, 0.5) == pytest.approx(0.02)
+    assert guard_gap(env, {**at, "velocity": [-1.2, 0.0, 0.0]}, 0.5) == pytest.approx(0.62)
+
+
+def test_clearance_weighted_bc_fits_the_weighted_mean_and_its_loss_is_hand_computed(tmp_path: Path) -> None:
+    """One observation followed by forward 1.0 in 14 samples (weight 1) and -1.0 in 6 (weight 5, at contact):
+    the weighted NLL at the untrained weights is sum(w * -log p) / sum(w) (hand-computed from the policy's
+    Gaussian), and the fitted mean goes to the weighted mean (14 - 30) / (14 + 30) = -0.364, not the plain 0.4."""
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from falter_gym.agents.imitate import bc_step, clearance_weights, fit_optimizer, train_config_of
+    from falter_gym.agents.train import build_model
+
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    obs, _ = env.reset(seed=3)
+    env.close()
+    actions = torch.zeros((20, 4))
+    actions[:14, 0], actions[14:, 0] = 1.0, -1.0
+    gaps = np.r_[np.full(14, 0.6), np.zeros(6)]
+    weights = torch.as_tensor(clearance_weights(gaps, 4.0, 0.25), dtype=torch.float32)
+    torch.manual_seed(0)
+    cfg = imitate_cfg(tmp_path, learning_rate=1e-2, weight_decay=0.0)
+    model = build_model(train_config_of(cfg), DummyVecEnv([lambda: evaluation.make_env(EnvSpec(**HALL_ENV))]))
+    policy = model.policy
+    batch = {k: torch.as_tensor(np.repeat(v[None], len(actions), 0)) for k, v in obs.items()}
+    with torch.no_grad():
+        nll = -policy.get_distribution(batch).log_prob(actions)
+    want = float((weights * nll).sum() / weights.sum())
+    optimizer = fit_optimizer(policy, cfg)
+    assert bc_step(policy, optimizer, batch, actions, 0.0, weights=weights) == pytest.approx(want, rel=1e-5)
+    assert want != pytest.approx(float(nll.mean()), rel=1e-3)
+    for _ in range(400):
+        bc_step(policy, optimizer, batch, actions, 0.0, weights=weights)
+    with torch.no_grad():
+        mean = float(policy.get_distribution(batch).distribution.mean[0, 0])
+    assert mean == pytest.approx(-16.0 / 44.0, abs=0.05)
+
+
+def test_collections_record_the_gap_that_closes_before_a_collision_and_weighting_needs_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With a gap look-ahead every collected step records its guard_gap: the sideways flier's gap falls
+    from the hall's open floor to within 0.05 m of its wall before the collision; a clearance-weighted fit
+    of a dataset without gaps is refused, naming clearance_weight."""
+    from falter_gym.agents import imitate as imitate_module
+    from falter_gym.agents.imitate import Dataset, bc_fit, collect, imitation_model
+
+    monkeypatch.setattr(imitate_module.SB3Policy, "load", staticmethod(lambda path, env: _FlySideways()))
+    data, stats = collect(EnvSpec(**HALL_ENV), "default", "stub.zip", 0.0, 150, 0, 0, False, None, 0.5, [0])
+    assert stats[0]["collision"] == 1.0 and data.gap is not None and len(data.gap) == len(data) == stats[0]["steps"]
+    assert data.gap[0] > 0.3 and data.gap[-1] < 0.05 and data.gap.min() == data.gap[-3:].min()
+    path = tmp_path / "d.npz"
+    data.save(path)
+    np.testing.assert_array_equal(Dataset.load(path).gap, data.gap)
+    cfg = imitate_cfg(tmp_path, clearance_weight=4.0)
+    model, norm = imitation_model(cfg)
+    plain = Dataset(data.depth, data.state, data.action, data.episode)
+    with pytest.raises(ValueError, match="clearance_weight 4.0 needs the dataset's gap"):
+        bc_fit(model, norm, plain, cfg, np.random.default_rng(0), epochs=1)
+    losses, _ = bc_fit(model, norm, data, cfg, np.random.default_rng(0), epochs=1)
+    assert np.isfinite(losses).all()

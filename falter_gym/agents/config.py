@@ -304,6 +304,19 @@ class ImitateConfig:
     )
     takeover_lookahead: float = param(0.5, "takeover_clearance: the look ahead at the copter's velocity [s]", low=0.0)
     takeover_steps: int = param(15, "takeover_clearance: steps the expert flies per takeover", low=1)
+    clearance_weight: float = param(
+        0.0,
+        "a clearance-weighted BC loss: each sample's log-likelihood weighs 1 + clearance_weight x max(0, 1 - gap / "
+        "clearance_band), gap [m] the least between the copter's guard cylinder and an obstacle, now or "
+        "clearance_lookahead s ahead at its velocity, recorded with every collected step (the world's primitives: "
+        "privileged, collection only; the dataset's gap key), so that the expert's actions beside obstacles, where "
+        "an error ends the episode, count more than those in open space; the weighted mean over a minibatch. 0: off",
+        low=0.0,
+    )
+    clearance_band: float = param(0.25, "clearance_weight: the gap [m] below which a sample weighs more", low=0.01)
+    clearance_lookahead: float = param(
+        0.5, "clearance_weight: the look ahead at the copter's velocity of the recorded gap [s]", low=0.0
+    )
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
     channels_last: bool = param(

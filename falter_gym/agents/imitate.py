@@ -74,8 +74,10 @@ from falter_gym.config import atomic_write_text, save_yaml
 from falter_gym.envs.primitives import body_gap
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
-#: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory).
-OPTIONAL_KEYS = (MAP_KEY,)
+#: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory), and when the
+#: loss is clearance-weighted (``ImitateConfig.clearance_weight``).
+GAP_KEY = "gap"
+OPTIONAL_KEYS = (MAP_KEY, GAP_KEY)
 #: Seed offsets, inside one run seed's block of training worlds, of round 0 and each DAgger round.
 ROUND_STRIDE = 10_000
 
@@ -83,14 +85,16 @@ ROUND_STRIDE = 10_000
 @dataclass
 class Dataset:
     """Expert-labelled observations: ``depth (N, 1, H, W) uint8``, ``state (N, S) float32``,
-    ``action (N, 4) float32`` (the expert's), ``episode (N,) int64`` (the episode's seed), and for a
-    memory-map policy ``map (N, bands, M, M) uint8`` (the memory image at each step)."""
+    ``action (N, 4) float32`` (the expert's), ``episode (N,) int64`` (the episode's seed), for a
+    memory-map policy ``map (N, bands, M, M) uint8`` (the memory image at each step), and for a
+    clearance-weighted loss ``gap (N,) float32`` (:func:`guard_gap` at each step [m])."""
 
     depth: np.ndarray
     state: np.ndarray
     action: np.ndarray
     episode: np.ndarray
     map: np.ndarray | None = None
+    gap: np.ndarray | None = None
 
     def _keys(self) -> tuple[str, ...]:
         return DATASET_KEYS + tuple(k for k in OPTIONAL_KEYS if getattr(self, k) is not None)
@@ -140,6 +144,24 @@ class Dataset:
         return out
 
 
+def guard_gap(env: Any, info: dict[str, Any], lookahead: float) -> float:
+    """The least gap [m] between the guard cylinder of the copter of ``env`` (a falter env, maybe wrapped)
+    and its world's primitives (:func:`falter_gym.envs.primitives.body_gap`), at ``info``'s ``position``
+    and ``lookahead`` [s] ahead at its ``velocity`` [m, m/s]; below 0: contact. It reads the world's true
+    primitives: collection only."""
+    base = env.unwrapped
+    p = np.asarray(info["position"], float)
+    points = np.stack([p, p + lookahead * np.asarray(info["velocity"], float)])
+    gap = body_gap(points, base.world.primitives, base.vehicle.guard_radius, base.vehicle.body_height / 2.0)
+    return float(gap.min())
+
+
+def clearance_weights(gap: np.ndarray, weight: float, band: float) -> np.ndarray:
+    """Per-sample loss weights ``1 + weight * clip(1 - gap / band, 0, 1)`` for gaps ``gap`` [m]
+    (``ImitateConfig.clearance_weight``): 1 at ``band`` [m] and beyond, ``1 + weight`` at contact (gap <= 0)."""
+    return 1.0 + weight * np.clip(1.0 - np.asarray(gap, np.float64) / band, 0.0, 1.0)
+
+
 @dataclass(frozen=True)
 class Takeover:
     """When the expert takes the controls from a DAgger learner (``ImitateConfig.takeover_clearance``):
@@ -161,12 +183,8 @@ class Takeover:
 
     def due(self, env: Any, info: dict[str, Any]) -> bool:
         """Whether the copter of ``env`` (a falter env, maybe wrapped) at ``info``'s ``position`` and
-        ``velocity`` [m, m/s] is this close to its world's primitives."""
-        base = env.unwrapped
-        p = np.asarray(info["position"], float)
-        points = np.stack([p, p + self.lookahead * np.asarray(info["velocity"], float)])
-        gap = body_gap(points, base.world.primitives, base.vehicle.guard_radius, base.vehicle.body_height / 2.0)
-        return bool(gap.min() < self.clearance)
+        ``velocity`` [m, m/s] is this close to its world's primitives (:func:`guard_gap`)."""
+        return guard_gap(env, info, self.lookahead) < self.clearance
 
 
 def collect(
@@ -179,6 +197,7 @@ def collect(
     memory_map: int,
     memory_trail: bool,
     takeover: Takeover | None,
+    gap_lookahead: float | None,
     seeds: list[int],
 ) -> tuple[Dataset, list[dict[str, float]]]:
     """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
@@ -187,7 +206,8 @@ def collect(
     that side [px] is recorded with every step (and given to the learner, which reads the same one), with
     the trail channel if ``memory_trail``. With ``takeover`` (and a learner) the expert also flies the
     ``takeover.steps`` steps after each state :meth:`Takeover.due` flags; such an episode's ``success`` is
-    0 (``assisted_success``: whether it reached the goal all the same; ``takeovers``: how often)."""
+    0 (``assisted_success``: whether it reached the goal all the same; ``takeovers``: how often). With
+    ``gap_lookahead`` [s] each step records its :func:`guard_gap` (the dataset's ``gap``)."""
     from falter_gym.baselines import FalterExpert
 
     torch.set_num_threads(1)
@@ -201,7 +221,7 @@ def collect(
         for seed in seeds:
             rng = np.random.default_rng([mix_seed, seed])
             obs, info = env.reset(seed=seed)
-            depth, state, action, images = [], [], [], []
+            depth, state, action, images, gaps = [], [], [], [], []
             memory, lstate, start, maps = None, None, np.array([True]), None
             done, steps, taken, expert_left = False, 0, 0, 0
             while not done and steps < max_steps:
@@ -223,6 +243,8 @@ def collect(
                         act = learned
                     expert_left = max(expert_left - 1, 0)
                 start = np.array([False])
+                if gap_lookahead is not None:
+                    gaps.append(guard_gap(env, info, gap_lookahead))
                 depth.append(obs["depth"])
                 state.append(obs["state"])
                 action.append(label)
@@ -236,6 +258,7 @@ def collect(
                     np.stack(action),
                     np.full(steps, seed, np.int64),
                     np.stack(images) if mapper is not None else None,
+                    np.asarray(gaps, np.float32) if gap_lookahead is not None else None,
                 )
             )
             success = float(info.get("is_success", False))
@@ -252,9 +275,10 @@ def collect_parallel(
     cfg: ImitateConfig, seeds: list[int], beta: float, learner_path: str | None, workers: int
 ) -> tuple[Dataset, list[dict[str, float]]]:
     takeover = Takeover.of(cfg)
+    gap_lookahead = cfg.clearance_lookahead if cfg.clearance_weight > 0 else None
     parts = map_seed_chunks(
         collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed,
-        cfg.policy.memory_map, cfg.policy.memory_trail, takeover,
+        cfg.policy.memory_map, cfg.policy.memory_trail, takeover, gap_lookahead,
     )  # fmt: skip
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
@@ -320,19 +344,22 @@ def bc_step(
     ent_weight: float,
     loss: str = "gaussian",
     windows: tuple[torch.Tensor, int, int] | None = None,
+    weights: torch.Tensor | None = None,
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
     expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
     gradients clipped to norm 1. Returns the loss. For a recurrent policy ``windows`` is ``(starts, n_seq,
     burn_in)``: ``obs`` holds ``n_seq`` windows sequence-major and ``actions`` their fitted steps
-    (:func:`falter_gym.agents.recurrent.window_distribution`)."""
+    (:func:`falter_gym.agents.recurrent.window_distribution`). With ``weights`` (one per fitted sample) the
+    log-likelihood term is their weighted mean (:func:`clearance_weights`); the entropy's mean is unweighted."""
     if windows is None:
         dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
     else:
         dist = window_distribution(policy, obs, *windows)
     dist = action_likelihood(dist, loss)
     log_prob, entropy = dist.log_prob(actions), dist.entropy()
-    total = -log_prob.mean() - ent_weight * (entropy.mean() if entropy is not None else 0.0)
+    nll = -log_prob.mean() if weights is None else -(weights * log_prob).sum() / weights.sum()
+    total = nll - ent_weight * (entropy.mean() if entropy is not None else 0.0)
     optimizer.zero_grad()
     total.backward()
     torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
@@ -409,6 +436,14 @@ def bc_fit(
     policy = model.policy
     optimizer = fit_optimizer(policy, cfg)
     starts = episode_starts(data.episode) if is_recurrent(model) else None
+    weights = None
+    if cfg.clearance_weight > 0:
+        if data.gap is None:
+            raise ValueError(
+                f"clearance_weight {cfg.clearance_weight} needs the dataset's gap key (recorded by collections with "
+                "clearance_weight > 0; a dataset= file without it cannot be weighted): allowed: clearance_weight 0"
+            )
+        weights = clearance_weights(data.gap, cfg.clearance_weight, cfg.clearance_band).astype(np.float32)
     losses: list[float] = []
     errors: list[float] = []
     best = (float("inf"), copy.deepcopy(policy.state_dict()), _average_state(average))
@@ -418,7 +453,8 @@ def bc_fit(
         for idx, fitted, windows in minibatches(model, data, cfg, rng, starts):
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack, cfg.augment_shift, rng)
             actions = torch.as_tensor(_labels(model, data.action[fitted]), device=policy.device)
-            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows)
+            w = None if weights is None else torch.as_tensor(weights[fitted], device=policy.device)
+            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows, w)
             if average is not None:
                 average.update_parameters(policy)
             batches += 1
