@@ -161,7 +161,9 @@ def collect_ms(cfg: ImitateConfig, seeds: list[int], own_map: bool) -> float:
     with learner_renders_its_own() if own_map else contextlib.nullcontext():
         t0 = time.perf_counter()
         size = cfg.policy.memory_map  # the shipped learner's (48)
-        data, _ = collect(cfg.env, cfg.expert, str(LEARNER), 0.25, cfg.max_episode_steps, 0, size, False, None, None, seeds)
+        data, _ = collect(
+            cfg.env, cfg.expert, str(LEARNER), 0.25, cfg.max_episode_steps, 0, size, False, None, None, seeds
+        )
         return (time.perf_counter() - t0) / len(data) * 1e3
 
 
