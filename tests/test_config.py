@@ -109,3 +109,15 @@ def test_dagger_teach_takeover_is_dagger_teach_with_the_takeover():
     assert (run.takeover_lookahead, run.takeover_steps) == (0.5, 15)
     with pytest.raises(ConfigError, match="takeover_clearance"):
         load_run_config(ImitateConfig, "dagger_teach", "agents", ["takeover_clearance=-0.1"])
+
+
+def test_dagger_teach_near_is_dagger_teach_with_the_clearance_weighted_loss():
+    from falter_gym.agents.config import ImitateConfig, load_run_config
+
+    run = load_run_config(ImitateConfig, "dagger_teach_near", "agents")
+    overrides = ["name=dagger_teach_near", "clearance_weight=4.0"]
+    assert run == load_run_config(ImitateConfig, "dagger_teach", "agents", overrides)
+    assert (run.clearance_band, run.clearance_lookahead) == (0.25, 0.5)
+    for bad in ("clearance_weight=-1", "clearance_band=0"):
+        with pytest.raises(ConfigError, match=bad.split("=")[0]):
+            load_run_config(ImitateConfig, "dagger_teach", "agents", [bad])
