@@ -124,18 +124,24 @@ def test_flies_toward_a_free_route():
     env.close()
 
 
-def _fly(map_text: str) -> tuple[dict, float, float]:
-    env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=map_text, map_cell_size=0.5)
-    expert = FalterExpert.from_env(env)
-    obs, info = env.reset(seed=0)
-    state, done, lowest, highest = None, False, np.inf, -np.inf
+def _flight(env: gym.Env, expert: FalterExpert, seed: int) -> tuple[dict, int, float, float]:
+    """One episode of ``expert`` in ``env`` (closed afterwards): the last info, the steps, and the lowest and
+    highest flight heights [m]."""
+    obs, info = env.reset(seed=seed)
+    state, done, steps, lowest, highest = None, False, 0, np.inf, -np.inf
     while not done:
         action, state = expert.predict(obs, state)
         obs, _, terminated, truncated, info = env.step(action)
         lowest = min(lowest, float(info["position"][2]))
         highest = max(highest, float(info["position"][2]))
-        done = terminated or truncated
+        done, steps = terminated or truncated, steps + 1
     env.close()
+    return info, steps, lowest, highest
+
+
+def _fly(map_text: str) -> tuple[dict, float, float]:
+    env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=map_text, map_cell_size=0.5)
+    info, _, lowest, highest = _flight(env, FalterExpert.from_env(env), 0)
     return info, lowest, highest
 
 
@@ -321,14 +327,9 @@ def _fly_episode(
 ) -> tuple[dict, int]:
     """One episode of the default expert with ``expert_overrides``: the last info and the steps."""
     env = gym.make(env_id, max_episode_steps=max_steps)
-    expert = FalterExpert.from_env(env, load_expert_config("default", **expert_overrides))
-    obs, info = env.reset(seed=seed)
-    state, done, steps = None, False, 0
-    while not done:
-        action, state = expert.predict(obs, state)
-        obs, _, terminated, truncated, info = env.step(action)
-        done, steps = terminated or truncated, steps + 1
-    env.close()
+    info, steps, _, _ = _flight(
+        env, FalterExpert.from_env(env, load_expert_config("default", **expert_overrides)), seed
+    )
     return info, steps
 
 
