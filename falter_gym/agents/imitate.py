@@ -76,8 +76,7 @@ from falter_gym.envs.primitives import body_gap
 DATASET_KEYS = ("depth", "state", "action", "episode")
 #: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory), and when the
 #: loss is clearance-weighted (``ImitateConfig.clearance_weight``).
-GAP_KEY = "gap"
-OPTIONAL_KEYS = (MAP_KEY, GAP_KEY)
+OPTIONAL_KEYS = (MAP_KEY, "gap")
 #: Seed offsets, inside one run seed's block of training worlds, of round 0 and each DAgger round.
 ROUND_STRIDE = 10_000
 
