@@ -139,6 +139,9 @@ class PPOParams(OptimParams):
     vf_coef: float = param(0.5, "value loss weight", low=0.0)
     max_grad_norm: float = param(0.5, "gradient clipping norm", low=0.0)
     log_std_init: float = param(-0.5, "initial log standard deviation of the Gaussian actions")
+    target_kl: float | None = param(
+        None, "end an update's epochs once the approx. KL to the rollout policy exceeds 1.5x this (None: off)", low=0.0
+    )
 
 
 @dataclass(frozen=True)
