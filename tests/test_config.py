@@ -121,3 +121,16 @@ def test_dagger_teach_near_is_dagger_teach_with_the_clearance_weighted_loss():
     for bad in ("clearance_weight=-1", "clearance_band=0"):
         with pytest.raises(ConfigError, match=bad.split("=")[0]):
             load_run_config(ImitateConfig, "dagger_teach", "agents", [bad])
+
+
+def test_ppo_finetune_teach_is_ppo_finetune_with_the_memory_image_and_a_kl_bound():
+    from falter_gym.agents.config import TrainConfig, load_run_config
+
+    run = load_run_config(TrainConfig, "ppo_finetune_teach", "agents")
+    overrides = [
+        "name=ppo_finetune_teach", "init_from=runs/dagger_teach_s0/model.zip", "total_timesteps=210000",
+        "eval_freq=52500", "checkpoint_freq=52500", "policy.memory_map=48", "ppo.learning_rate=0.00001",
+        "ppo.target_kl=0.01",
+    ]  # fmt: skip
+    assert run == load_run_config(TrainConfig, "ppo_finetune", "agents", overrides)
+    assert (run.init_log_std, run.critic_warmup_steps, run.ppo.clip_range) == (-1.6, 20000, 0.1)
