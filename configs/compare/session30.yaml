@@ -16,8 +16,8 @@ episodes: 100
 policies:
   - {name: expert, policy: expert}
   - {name: dagger teach (session 26), policy: runs/dagger_teach_s0/model.zip, other_seeds: [runs/dagger_teach_s1/model.zip, runs/dagger_teach_s2/model.zip, runs/dagger_teach_s3/model.zip]}
-  - {name: ... + PPO fine-tuning (learning rate 1e-5, target_kl 0.01), policy: runs/ppo_ft_kl_s0/model.zip, other_seeds: [runs/ppo_ft_kl_s1/model.zip, runs/ppo_ft_kl_s2/model.zip, runs/ppo_ft_kl_s3/model.zip]}
-  - {name: ... + PPO fine-tuning (learning rate 5e-5), policy: runs/ppo_ft_teach_s0/model.zip}
+  - {name: "... + PPO fine-tuning (learning rate 1e-5, target_kl 0.01)", policy: runs/ppo_ft_kl_s0/model.zip, other_seeds: [runs/ppo_ft_kl_s1/model.zip, runs/ppo_ft_kl_s2/model.zip, runs/ppo_ft_kl_s3/model.zip]}
+  - {name: "... + PPO fine-tuning (learning rate 5e-5)", policy: runs/ppo_ft_teach_s0/model.zip}
 training_runs: [runs/dagger_teach_s0, runs/dagger_teach_s1, runs/dagger_teach_s2, runs/dagger_teach_s3, runs/ppo_ft_kl_s0, runs/ppo_ft_kl_s1, runs/ppo_ft_kl_s2, runs/ppo_ft_kl_s3, runs/ppo_ft_teach_s0]
 workers: 2
 videos: false
