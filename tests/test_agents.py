@@ -70,9 +70,10 @@ def test_train_writes_a_model_that_loads_and_predicts_and_resume_continues(tmp_p
     assert (run / "progress.0.csv").is_file()  # the first part's log is kept
 
 
-def test_target_kl_ends_a_ppo_update_after_its_first_epoch_and_is_validated(tmp_path: Path) -> None:
-    """ppo.target_kl reaches SB3's PPO: a bound no minibatch step keeps under ends each update after one of
-    its 4 epochs (SB3 counts epochs in ``_n_updates``); without it all 4 run. A negative bound is refused."""
+def test_target_kl_ends_a_ppo_update_early_and_is_validated(tmp_path: Path) -> None:
+    """ppo.target_kl reaches SB3's PPO: with one minibatch per epoch, a bound no step keeps under ends the
+    update in its second epoch (the first measures the KL before its step: 0), so 2 of its 4 epochs count
+    in SB3's ``_n_updates``; without it all 4 run. A negative bound is refused."""
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     from falter_gym.agents.train import build_model
@@ -81,11 +82,11 @@ def test_target_kl_ends_a_ppo_update_after_its_first_epoch_and_is_validated(tmp_
     for target_kl in (None, 1e-12):
         ppo = {"n_steps": 32, "batch_size": 32, "n_epochs": 4, "target_kl": target_kl}
         cfg = train_cfg(tmp_path, ppo=ppo, n_envs=1)
-        model = build_model(cfg, DummyVecEnv([lambda: evaluation.make_env(cfg.env)]))
+        model = build_model(cfg, DummyVecEnv([lambda spec=cfg.env: evaluation.make_env(spec)]))
         assert model.target_kl == target_kl
         model.learn(total_timesteps=32)
         updates[target_kl] = model._n_updates
-    assert updates == {None: 4, 1e-12: 1}
+    assert updates == {None: 4, 1e-12: 2}
     with pytest.raises(ConfigError, match="ppo.target_kl"):
         train_cfg(tmp_path, ppo={"target_kl": -0.01})
 

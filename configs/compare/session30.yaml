@@ -2,8 +2,8 @@
 # (configs/agents/ppo_finetune_teach.yaml: 210k steps, learning rate 1e-5, target_kl 0.01, each seed from the
 # same seed's DAgger model), and seed 0 fine-tuned with ppo_finetune's step size (learning rate 5e-5, no KL
 # bound), on the same 100 held-out Rooms-v0 episodes (offset 0) as configs/compare/session26.yaml. Every
-# policy is scored against the default expert. The runs are not shipped (seed 1's fine-tuning is, as
-# models/ppo_finetune_teach/): train them first (README, "Session 26" and "Session 30"), then
+# policy is scored against the default expert. The runs are not shipped: train them first (README, "Session
+# 26" and "Session 30"), then
 # `falter compare session30`; the committed report (docs/results/session30/) is the README's block
 # results-session30.
 name: session30
