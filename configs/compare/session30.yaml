@@ -3,9 +3,8 @@
 # same seed's DAgger model), and seed 0 fine-tuned with ppo_finetune's step size (learning rate 5e-5, no KL
 # bound), on the same 100 held-out Rooms-v0 episodes (offset 0) as configs/compare/session26.yaml. Every
 # policy is scored against the default expert. The runs are not shipped: train them first (README, "Session
-# 26" and "Session 30"), then
-# `falter compare session30`; the committed report (docs/results/session30/) is the README's block
-# results-session30.
+# 26" and "Session 30"), then `falter compare session30`; the committed report (docs/results/session30/) is
+# the README's block results-session30.
 name: session30
 out_dir: docs/results
 env:
