@@ -695,3 +695,45 @@ def test_collections_record_the_gap_that_closes_before_a_collision_and_weighting
         bc_fit(model, norm, plain, cfg, np.random.default_rng(0), epochs=1)
     losses, _ = bc_fit(model, norm, data, cfg, np.random.default_rng(0), epochs=1)
     assert np.isfinite(losses).all()
+
+
+def _anchor_dataset(path: Path, n: int, rng: np.random.Generator, with_map: bool = False) -> Path:
+    """``n`` random observations of the hall's spaces, every one labelled with the same expert action."""
+    data = Dataset(
+        depth=rng.integers(0, 256, size=(n, 1, 48, 64), dtype=np.uint8),
+        state=rng.normal(size=(n, 15)).astype(np.float32),
+        action=np.tile(np.array([0.5, -0.5, 0.25, 0.0], np.float32), (n, 1)),
+        episode=np.zeros(n, np.int64),
+        map=rng.integers(0, 256, size=(n, 3, 48, 48), dtype=np.uint8) if with_map else None,
+    )
+    data.save(path)
+    return path
+
+
+def test_expert_anchor_pulls_the_actor_toward_the_dataset_actions_and_checks_its_input(tmp_path: Path) -> None:
+    """With PPO's own learning rate 0, only the anchor moves the actor: its mean action on the dataset's
+    observations ends far nearer the expert's than the same seed's untouched policy, and the loss it logs
+    falls. A dataset without the memory image a memory-map policy reads, and the anchor off PPO, are refused."""
+    import csv
+
+    path = _anchor_dataset(tmp_path / "d.npz", 64, np.random.default_rng(0))
+    data = Dataset.load(path)
+    errors = {}
+    for anchored in (False, True):
+        anchor = {"dataset": str(path), "steps": 10, "batch_size": 32, "learning_rate": 3e-3} if anchored else {}
+        cfg = train_cfg(
+            tmp_path, name=f"a{anchored}", total_timesteps=384, checkpoint_freq=0,
+            ppo={"n_steps": 64, "batch_size": 64, "n_epochs": 1, "learning_rate": 0.0}, anchor=anchor,
+        )  # fmt: skip
+        policy = SB3Policy.load(train(cfg))
+        acts = np.stack([policy.predict({"depth": d, "state": s})[0] for d, s in zip(data.depth, data.state)])
+        errors[anchored] = float(((acts - data.action) ** 2).mean())
+    assert errors[True] < 0.25 * errors[False]
+    with open(tmp_path / "aTrue" / "progress.csv") as f:
+        log = [float(row["anchor/loss"]) for row in csv.DictReader(f) if row.get("anchor/loss")]
+    assert len(log) == 2 and log[1] < log[0]  # two updates were followed by a rollout: two anchor rounds
+    cfg = train_cfg(tmp_path, name="m", anchor={"dataset": str(path)}, policy={**SMALL_NET, "memory_map": 48})
+    with pytest.raises(ValueError, match="anchor.dataset"):
+        train(cfg)
+    with pytest.raises(ConfigError, match="anchor.dataset"):
+        train_cfg(tmp_path, algo="sac", anchor={"dataset": str(path)})

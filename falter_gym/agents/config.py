@@ -156,6 +156,20 @@ class OffPolicyParams(OptimParams):
 
 
 @dataclass(frozen=True)
+class AnchorParams:
+    """An expert anchor for PPO fine-tuning (falter_gym.agents.anchor.ExpertAnchor): after each PPO update,
+    ``steps`` minibatch steps pull the actor's mean action toward the expert's actions of an imitation
+    dataset (squared error), so the policy leaves the expert only where the returns keep pushing it."""
+
+    dataset: str | None = param(
+        None, "expert-labelled dataset (.npz written by falter imitate, e.g. runs/<name>/dataset.npz); None: off"
+    )
+    steps: int = param(8, "minibatch steps after each PPO update", low=1)
+    batch_size: int = param(256, "samples per minibatch step", low=1)
+    learning_rate: float = param(5e-5, "the anchor's own Adam learning rate", low=0.0)
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A ``falter train`` run: the algorithm, its env, budget, evaluation and outputs."""
 
@@ -188,6 +202,7 @@ class TrainConfig:
     critic_warmup_steps: int = param(
         0, "env steps at the start during which only the value head learns (the actor is frozen)", low=0
     )
+    anchor: AnchorParams = nested(AnchorParams, "expert anchor of the actor during PPO (algo ppo; off by default)")
     progress_bar: bool = param(True, "show SB3's progress bar")
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(
@@ -197,6 +212,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.algo != "ppo" and (self.init_from is not None or self.critic_warmup_steps):
             raise ValueError(f"init_from and critic_warmup_steps work with algo ppo only (got algo {self.algo!r})")
+        if self.algo != "ppo" and self.anchor.dataset is not None:
+            raise ValueError(f"anchor.dataset works with algo ppo only (got algo {self.algo!r}); allowed: null")
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,9 @@ and CSV logs, ``--resume`` and initialisation from an imitation model; one run f
     runs/<name>/progress.csv, events.* the SB3 logger's CSV and TensorBoard output
     runs/<name>/best/best_model.zip    the best held-out evaluation
     runs/<name>/train_summary.json     timesteps, wall time, main-process CPU time
+
+With ``anchor.dataset`` an :class:`falter_gym.agents.anchor.ExpertAnchor` pulls the actor toward the expert's
+actions of an imitation dataset after each PPO update.
 """
 
 from __future__ import annotations
@@ -208,6 +211,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     callbacks: list[BaseCallback] = []
     if cfg.critic_warmup_steps and cfg.algo == "ppo":
         callbacks.append(CriticWarmup(cfg.critic_warmup_steps))
+    if cfg.anchor.dataset is not None:
+        from falter_gym.agents.anchor import ExpertAnchor  # (it reads imitate's datasets; imitate imports train)
+
+        callbacks.append(ExpertAnchor.from_file(cfg.anchor, cfg.seed, frozen_until=cfg.critic_warmup_steps))
     if cfg.checkpoint_freq:
         callbacks.append(
             AtomicCheckpoint(

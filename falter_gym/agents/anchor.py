@@ -1,0 +1,104 @@
+"""An expert anchor for PPO fine-tuning: between PPO updates, a few supervised steps pull the actor's mean
+action back toward the expert's actions on an imitation dataset (``falter imitate``'s ``dataset.npz``).
+
+PPO fine-tuning of an imitation policy drifts: at ``ppo_finetune``'s learning rate (5e-5) the teacher-taught
+DAgger policy fell from 0.650 to 0.240 success on 200 validation worlds over 210k steps (README, "Session
+30"). The anchor is the alternating form of DAPG's augmented loss (Rajeswaran et al. 2018): the policy
+gradient moves the actor, the squared error to the expert's actions on the states DAgger visited moves it
+back, so it keeps the expert's behaviour wherever the returns do not keep pushing it away.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from falter_gym.agents.config import AnchorParams
+from falter_gym.agents.imitate import Dataset, obs_tensors
+from falter_gym.agents.memory import MAP_KEY
+
+
+def dataset_shapes(data: Dataset) -> dict[str, tuple[int, ...]]:
+    """Per observation key, the shape of one sample of ``data``."""
+    shapes = {"depth": data.depth.shape[1:], "state": data.state.shape[1:]}
+    if data.map is not None:
+        shapes[MAP_KEY] = data.map.shape[1:]
+    return shapes
+
+
+def check_dataset(data: Dataset, observation_space: object, path: str) -> None:
+    """Refuse a dataset whose samples the policy cannot read: its keys and shapes must be the observation
+    space's (a memory-map policy needs a dataset recorded with the same memory map)."""
+    want = {key: tuple(space.shape) for key, space in observation_space.spaces.items()}  # type: ignore[attr-defined]
+    have = dataset_shapes(data)
+    if have != want:
+        raise ValueError(
+            f"anchor.dataset {path}: its samples {have} are not this policy's observations {want}; "
+            "allowed: a dataset of falter imitate with the same env and policy.memory_map / memory_trail"
+        )
+    if data.action.shape[1:] != (4,):
+        raise ValueError(f"anchor.dataset {path}: actions of shape {data.action.shape[1:]}, allowed: (4,)")
+
+
+class ExpertAnchor(BaseCallback):
+    """After every PPO update (at the start of the next rollout, once per update), ``params.steps``
+    Adam steps on the mean squared error [action units²] between the actor's mean action and the expert's
+    on ``params.batch_size`` samples of the dataset, drawn uniformly with ``seed``; the state normalised
+    with the training VecNormalize's current statistics. Updates while the actor is frozen
+    (``frozen_until`` env steps: :class:`falter_gym.agents.train.CriticWarmup`) are skipped. Logs
+    ``anchor/loss`` (the mean of the steps' losses) with each update."""
+
+    def __init__(self, data: Dataset, params: AnchorParams, seed: int, frozen_until: int = 0) -> None:
+        super().__init__()
+        self.data = data
+        self.params = params
+        self.rng = np.random.default_rng(seed)
+        self.frozen_until = frozen_until
+        self.updates_seen = 0
+        self.losses: list[float] = []
+
+    @classmethod
+    def from_file(cls, params: AnchorParams, seed: int, frozen_until: int = 0) -> ExpertAnchor:
+        if params.dataset is None:
+            raise ValueError("ExpertAnchor needs anchor.dataset (a falter imitate dataset.npz)")
+        if not Path(params.dataset).is_file():
+            raise FileNotFoundError(f"anchor.dataset {params.dataset} does not exist")
+        return cls(Dataset.load(params.dataset), params, seed, frozen_until)
+
+    def _on_training_start(self) -> None:
+        check_dataset(self.data, self.model.observation_space, str(self.params.dataset))
+        policy = self.model.policy
+        self.optimizer = th.optim.Adam(policy.parameters(), lr=self.params.learning_rate)
+        self.updates_seen = self.model._n_updates
+
+    def step(self) -> float:
+        """One anchor step; returns its loss."""
+        policy = self.model.policy
+        idx = self.rng.integers(0, len(self.data), size=min(self.params.batch_size, len(self.data)))
+        obs = obs_tensors(self.data, idx, self.model.get_vec_normalize_env(), policy.device)
+        target = th.as_tensor(self.data.action[idx], device=policy.device)
+        mean = policy.get_distribution(obs).distribution.mean
+        loss = ((mean - target) ** 2).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
+        self.optimizer.step()
+        return float(loss.detach())
+
+    def _on_rollout_start(self) -> None:
+        if self.model._n_updates == self.updates_seen:
+            return  # no PPO update since the last anchor (the first rollout)
+        self.updates_seen = self.model._n_updates
+        if self.model.num_timesteps <= self.frozen_until:
+            return
+        self.model.policy.set_training_mode(True)
+        losses = [self.step() for _ in range(self.params.steps)]
+        self.model.policy.set_training_mode(False)  # the rollout acts in evaluation mode
+        self.losses.append(float(np.mean(losses)))
+        self.logger.record("anchor/loss", self.losses[-1])
+
+    def _on_step(self) -> bool:
+        return True
