@@ -134,3 +134,16 @@ def test_ppo_finetune_teach_is_ppo_finetune_with_the_memory_image_and_a_kl_bound
     ]  # fmt: skip
     assert run == load_run_config(TrainConfig, "ppo_finetune", "agents", overrides)
     assert (run.init_log_std, run.critic_warmup_steps, run.ppo.clip_range) == (-1.6, 20000, 0.1)
+
+
+def test_ppo_finetune_anchor_is_ppo_finetune_teach_at_its_parents_step_with_the_dagger_dataset_as_anchor():
+    from falter_gym.agents.config import TrainConfig, load_run_config
+
+    run = load_run_config(TrainConfig, "ppo_finetune_anchor", "agents")
+    overrides = [
+        "name=ppo_finetune_anchor", "ppo.learning_rate=0.00005", "ppo.target_kl=null",
+        "anchor.dataset=runs/dagger_teach_s0/dataset.npz", "anchor.steps=8", "anchor.batch_size=128",
+        "anchor.learning_rate=0.0001",
+    ]  # fmt: skip
+    assert run == load_run_config(TrainConfig, "ppo_finetune_teach", "agents", overrides)
+    assert run.ppo.learning_rate == load_run_config(TrainConfig, "ppo_finetune", "agents").ppo.learning_rate
