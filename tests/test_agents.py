@@ -732,6 +732,14 @@ def test_expert_anchor_pulls_the_actor_toward_the_dataset_actions_and_checks_its
     with open(tmp_path / "aTrue" / "progress.csv") as f:
         log = [float(row["anchor/loss"]) for row in csv.DictReader(f) if row.get("anchor/loss")]
     assert len(log) == 2 and log[1] < log[0]  # two updates were followed by a rollout: two anchor rounds
+    cfg = train_cfg(
+        tmp_path, name="frozen", total_timesteps=384, checkpoint_freq=0, critic_warmup_steps=128,
+        ppo={"n_steps": 64, "batch_size": 64, "n_epochs": 1}, anchor={"dataset": str(path), "steps": 2},
+    )  # fmt: skip
+    train(cfg)
+    with open(tmp_path / "frozen" / "progress.csv") as f:
+        rows = [row for row in csv.DictReader(f) if row.get("anchor/loss")]
+    assert len(rows) == 1  # the update at 128 steps had the actor frozen: only the one at 256 is anchored
     cfg = train_cfg(tmp_path, name="m", anchor={"dataset": str(path)}, policy={**SMALL_NET, "memory_map": 48})
     with pytest.raises(ValueError, match="anchor.dataset"):
         train(cfg)
