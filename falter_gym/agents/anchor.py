@@ -6,6 +6,8 @@ DAgger policy fell from 0.650 to 0.240 success on 200 validation worlds over 210
 30"). The anchor is the alternating form of DAPG's augmented loss (Rajeswaran et al. 2018): the policy
 gradient moves the actor, the squared error to the expert's actions on the states DAgger visited moves it
 back, so it keeps the expert's behaviour wherever the returns do not keep pushing it away.
+Measured (README, "Session 31"): at 5e-5 it stops the collapse (0.570, still below the DAgger start); at
+1e-5 it holds the policy at its DAgger level in two seeds, losing seed 0's unanchored gain: no gain.
 """
 
 from __future__ import annotations
