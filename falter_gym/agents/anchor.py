@@ -32,9 +32,10 @@ def dataset_shapes(data: Dataset) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def check_dataset(data: Dataset, observation_space: object, path: str) -> None:
+def check_dataset(data: Dataset, observation_space: object, action_space: object, path: str) -> None:
     """Refuse a dataset whose samples the policy cannot read: its keys and shapes must be the observation
-    space's (a memory-map policy needs a dataset recorded with the same memory map)."""
+    space's (a memory-map policy needs a dataset recorded with the same memory map), its actions the action
+    space's shape."""
     want = {key: tuple(space.shape) for key, space in observation_space.spaces.items()}  # type: ignore[attr-defined]
     have = dataset_shapes(data)
     if have != want:
@@ -42,8 +43,9 @@ def check_dataset(data: Dataset, observation_space: object, path: str) -> None:
             f"anchor.dataset {path}: its samples {have} are not this policy's observations {want}; "
             "allowed: a dataset of falter imitate with the same env and policy.memory_map / memory_trail"
         )
-    if data.action.shape[1:] != (4,):
-        raise ValueError(f"anchor.dataset {path}: actions of shape {data.action.shape[1:]}, allowed: (4,)")
+    allowed = tuple(action_space.shape)  # type: ignore[attr-defined]
+    if data.action.shape[1:] != allowed:
+        raise ValueError(f"anchor.dataset {path}: actions of shape {data.action.shape[1:]}, allowed: {allowed}")
 
 
 class ExpertAnchor(BaseCallback):
@@ -61,7 +63,6 @@ class ExpertAnchor(BaseCallback):
         self.rng = np.random.default_rng(seed)
         self.frozen_until = frozen_until
         self.updates_seen = 0
-        self.losses: list[float] = []
 
     @classmethod
     def from_file(cls, params: AnchorParams, seed: int, frozen_until: int = 0) -> ExpertAnchor:
@@ -72,7 +73,7 @@ class ExpertAnchor(BaseCallback):
         return cls(Dataset.load(params.dataset), params, seed, frozen_until)
 
     def _on_training_start(self) -> None:
-        check_dataset(self.data, self.model.observation_space, str(self.params.dataset))
+        check_dataset(self.data, self.model.observation_space, self.model.action_space, str(self.params.dataset))
         policy = self.model.policy
         self.optimizer = th.optim.Adam(policy.parameters(), lr=self.params.learning_rate)
         self.updates_seen = self.model._n_updates
@@ -100,8 +101,7 @@ class ExpertAnchor(BaseCallback):
         self.model.policy.set_training_mode(True)
         losses = [self.step() for _ in range(self.params.steps)]
         self.model.policy.set_training_mode(False)  # the rollout acts in evaluation mode
-        self.losses.append(float(np.mean(losses)))
-        self.logger.record("anchor/loss", self.losses[-1])
+        self.logger.record("anchor/loss", float(np.mean(losses)))
 
     def _on_step(self) -> bool:
         return True
