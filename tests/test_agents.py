@@ -745,3 +745,32 @@ def test_expert_anchor_pulls_the_actor_toward_the_dataset_actions_and_checks_its
         train(cfg)
     with pytest.raises(ConfigError, match="anchor.dataset"):
         train_cfg(tmp_path, algo="sac", anchor={"dataset": str(path)})
+
+
+def test_resume_continues_the_expert_anchor_from_its_checkpointed_state(tmp_path: Path) -> None:
+    """Each checkpoint saves the anchor's Adam moments and sampling RNG beside the model, and ``--resume``
+    restores them: the resumed run's anchor state counts the Adam steps and batch draws of both parts
+    (a restarted anchor would count only its own). A checkpoint without the state warns and restarts."""
+    import torch as th
+
+    def adam_steps(saved: dict) -> int:
+        return int(max(float(s["step"]) for s in saved["optimizer"]["state"].values()))
+
+    data = _anchor_dataset(tmp_path / "d.npz", 64, np.random.default_rng(0))
+    cfg = train_cfg(tmp_path, seed=3, anchor={"dataset": str(data), "steps": 3, "batch_size": 16})
+    run = train(cfg).parent
+    ckpts = run / "checkpoints"
+    # Rollouts of 128 steps: the one anchor round (after the update at 128) precedes the checkpoint at 256.
+    assert adam_steps(th.load(ckpts / "rl_model_anchor_256_steps.pt", weights_only=False)) == 3
+    resumed = build(TrainConfig, {**load_yaml(run / "config.yaml"), "total_timesteps": 512})
+    train(resumed, resume=True)  # from the checkpoint at 256: one more round, after the update at 384
+    saved = th.load(ckpts / "rl_model_anchor_512_steps.pt", weights_only=False)
+    assert adam_steps(saved) == 6
+    rng = np.random.default_rng(3)
+    for _ in range(6):  # the batches of both parts, drawn from one continued stream
+        rng.integers(0, 64, size=16)
+    assert saved["rng"] == rng.bit_generator.state
+    (ckpts / "rl_model_anchor_512_steps.pt").unlink()
+    with pytest.warns(UserWarning, match="no anchor state rl_model_anchor_512_steps.pt"):
+        train(build(TrainConfig, {**load_yaml(run / "config.yaml"), "total_timesteps": 768}), resume=True)
+    assert adam_steps(th.load(ckpts / "rl_model_anchor_768_steps.pt", weights_only=False)) == 3

@@ -13,7 +13,9 @@ PPO update instead of 8: seed 2 0.710 against 0.690 (one seed).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -54,29 +56,58 @@ class ExpertAnchor(BaseCallback):
     on ``params.batch_size`` samples of the dataset, drawn uniformly with ``seed``; the state normalised
     with the training VecNormalize's current statistics. Updates while the actor is frozen
     (``frozen_until`` env steps: :class:`falter_gym.agents.train.CriticWarmup`) are skipped. Logs
-    ``anchor/loss`` (the mean of the steps' losses) with each update."""
+    ``anchor/loss`` (the mean of the steps' losses) with each update.
 
-    def __init__(self, data: Dataset, params: AnchorParams, seed: int, frozen_until: int = 0) -> None:
+    Its own state (Adam's moments, the sampling RNG) is saved with each checkpoint
+    (:meth:`save_state`, by :class:`falter_gym.agents.train.AtomicCheckpoint`) and restored from
+    ``resume_from`` when training starts, so ``--resume`` continues the anchor where it stopped."""
+
+    def __init__(
+        self, data: Dataset, params: AnchorParams, seed: int, frozen_until: int = 0, resume_from: Path | None = None
+    ) -> None:
         super().__init__()
         self.data = data
         self.params = params
         self.rng = np.random.default_rng(seed)
         self.frozen_until = frozen_until
+        self.resume_from = resume_from
         self.updates_seen = 0
 
     @classmethod
-    def from_file(cls, params: AnchorParams, seed: int, frozen_until: int = 0) -> ExpertAnchor:
+    def from_file(
+        cls, params: AnchorParams, seed: int, frozen_until: int = 0, resume_from: Path | None = None
+    ) -> ExpertAnchor:
         if params.dataset is None:
             raise ValueError("ExpertAnchor needs anchor.dataset (a falter imitate dataset.npz)")
         if not Path(params.dataset).is_file():
             raise FileNotFoundError(f"anchor.dataset {params.dataset} does not exist")
-        return cls(Dataset.load(params.dataset), params, seed, frozen_until)
+        return cls(Dataset.load(params.dataset), params, seed, frozen_until, resume_from)
 
     def _on_training_start(self) -> None:
         check_dataset(self.data, self.model.observation_space, self.model.action_space, str(self.params.dataset))
         policy = self.model.policy
         self.optimizer = th.optim.Adam(policy.parameters(), lr=self.params.learning_rate)
         self.updates_seen = self.model._n_updates
+        if self.resume_from is not None:
+            self.load_state(self.resume_from)
+
+    def state(self) -> dict[str, Any]:
+        """What a resumed run needs to continue the anchor: the optimiser's state and the RNG's."""
+        return {"optimizer": self.optimizer.state_dict(), "rng": self.rng.bit_generator.state}
+
+    def save_state(self, path: Path) -> None:
+        """Write :meth:`state` to ``path`` atomically."""
+        tmp = path.with_name(f".{path.name}.tmp")
+        th.save(self.state(), tmp)
+        os.replace(tmp, path)
+
+    def load_state(self, path: Path) -> None:
+        try:
+            saved = th.load(path, map_location=self.model.policy.device, weights_only=False)
+            self.optimizer.load_state_dict(saved["optimizer"])
+            self.rng.bit_generator.state = saved["rng"]
+        except Exception as err:  # noqa: BLE001
+            raise ValueError(f"--resume: {path} is not an anchor state of this policy ({err})") from err
 
     def step(self) -> float:
         """One anchor step; returns its loss."""

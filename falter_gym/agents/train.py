@@ -19,8 +19,9 @@ import json
 import os
 import re
 import time
+import warnings
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -35,6 +36,9 @@ from falter_gym.agents.envs import make_vec_env, save_resolved_env
 from falter_gym.agents.networks import DictExtractor
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
 from falter_gym.config import ConfigError, atomic_write_text, save_yaml, to_dict
+
+if TYPE_CHECKING:
+    from falter_gym.agents.anchor import ExpertAnchor
 
 #: Training worlds of run seed ``s`` start at seed ``s * TRAIN_SEED_STRIDE`` of the training split.
 TRAIN_SEED_STRIDE = 100_000
@@ -54,15 +58,30 @@ def save_normalizer(norm: VecNormalize, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def anchor_state_path(checkpoint: Path) -> Path:
+    """Where the expert anchor's state of ``<prefix>_<N>_steps.zip`` is saved:
+    ``<prefix>_anchor_<N>_steps.pt`` (the naming of SB3's ``<prefix>_vecnormalize_<N>_steps.pkl``)."""
+    m = _CHECKPOINT.search(checkpoint.name)
+    if m is None:
+        raise ValueError(f"{checkpoint} is not a checkpoint <prefix>_<N>_steps.zip")
+    return checkpoint.with_name(f"{checkpoint.name[: m.start()]}rl_model_anchor_{m.group(1)}_steps.pt")
+
+
 class AtomicCheckpoint(CheckpointCallback):
-    """SB3's CheckpointCallback, written atomically (statistics first, then the model zip that marks a
-    complete checkpoint)."""
+    """SB3's CheckpointCallback, written atomically (statistics and the expert anchor's state first, then
+    the model zip that marks a complete checkpoint)."""
+
+    def __init__(self, *args: Any, anchor: ExpertAnchor | None = None, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.anchor = anchor
 
     def _on_step(self) -> bool:
         if self.n_calls % self.save_freq == 0:
             norm = self.model.get_vec_normalize_env()
             if self.save_vecnormalize and norm is not None:
                 save_normalizer(norm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
+            if self.anchor is not None:
+                self.anchor.save_state(Path(self._checkpoint_path("anchor_", extension="pt")))
             save_model(self.model, Path(self._checkpoint_path(extension="zip")))
         return True
 
@@ -211,14 +230,25 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     callbacks: list[BaseCallback] = []
     if cfg.critic_warmup_steps and cfg.algo == "ppo":
         callbacks.append(CriticWarmup(cfg.critic_warmup_steps))
+    anchor = None
     if cfg.anchor.dataset is not None:
         from falter_gym.agents.anchor import ExpertAnchor  # (it reads imitate's datasets; imitate imports train)
 
-        callbacks.append(ExpertAnchor.from_file(cfg.anchor, cfg.seed, frozen_until=cfg.critic_warmup_steps))
+        saved = anchor_state_path(checkpoint) if checkpoint is not None else None
+        if saved is not None and not saved.is_file():
+            warnings.warn(
+                f"--resume: no anchor state {saved.name}; the expert anchor's optimiser restarts", stacklevel=2
+            )
+            saved = None
+        anchor = ExpertAnchor.from_file(cfg.anchor, cfg.seed, frozen_until=cfg.critic_warmup_steps, resume_from=saved)
+        callbacks.append(anchor)
     if cfg.checkpoint_freq:
         callbacks.append(
             AtomicCheckpoint(
-                max(cfg.checkpoint_freq // cfg.n_envs, 1), str(out / "checkpoints"), save_vecnormalize=True
+                max(cfg.checkpoint_freq // cfg.n_envs, 1),
+                str(out / "checkpoints"),
+                save_vecnormalize=True,
+                anchor=anchor,
             )
         )
     if cfg.eval_freq:
