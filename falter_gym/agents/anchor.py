@@ -24,6 +24,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from falter_gym.agents.config import AnchorParams
 from falter_gym.agents.imitate import Dataset, obs_tensors
 from falter_gym.agents.memory import MAP_KEY
+from falter_gym.agents.train import actor_frozen
 
 
 def dataset_shapes(data: Dataset) -> dict[str, tuple[int, ...]]:
@@ -127,8 +128,8 @@ class ExpertAnchor(BaseCallback):
         if self.model._n_updates == self.updates_seen:
             return  # no PPO update since the last anchor (the first rollout)
         self.updates_seen = self.model._n_updates
-        if self.model.num_timesteps <= self.frozen_until:
-            return
+        if actor_frozen(self.model.num_timesteps, self.frozen_until):
+            return  # (the update that just ran)
         self.model.policy.set_training_mode(True)
         losses = [self.step() for _ in range(self.params.steps)]
         self.model.policy.set_training_mode(False)  # the rollout acts in evaluation mode

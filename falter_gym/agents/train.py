@@ -86,6 +86,12 @@ class AtomicCheckpoint(CheckpointCallback):
         return True
 
 
+def actor_frozen(num_timesteps: int, warmup_steps: int) -> bool:
+    """Whether :class:`CriticWarmup` of ``warmup_steps`` env steps freezes the actor for the PPO update
+    after ``num_timesteps`` env steps (every update up to and including the one at ``warmup_steps``)."""
+    return num_timesteps <= warmup_steps
+
+
 class CriticWarmup(BaseCallback):
     """Freeze the actor (action head, log-std, policy MLP and the shared features) for the first
     ``steps`` env steps, so PPO fine-tuning an imitation policy first fits a value function to it
@@ -105,10 +111,10 @@ class CriticWarmup(BaseCallback):
             q.requires_grad_(trainable)
 
     def _on_training_start(self) -> None:
-        self._set(self.model.num_timesteps > self.steps)
+        self._set(not actor_frozen(self.model.num_timesteps, self.steps))
 
     def _on_rollout_end(self) -> None:  # before each update: the updates of the first ``steps`` steps skip the actor
-        self._set(self.model.num_timesteps > self.steps)
+        self._set(not actor_frozen(self.model.num_timesteps, self.steps))
 
     def _on_step(self) -> bool:
         return True
