@@ -7,6 +7,7 @@ import shutil
 import zipfile
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
@@ -774,3 +775,90 @@ def test_resume_continues_the_expert_anchor_from_its_checkpointed_state(tmp_path
     with pytest.warns(UserWarning, match="no anchor state rl_model_anchor_512_steps.pt"):
         train(build(TrainConfig, {**load_yaml(run / "config.yaml"), "total_timesteps": 768}), resume=True)
     assert adam_steps(th.load(ckpts / "rl_model_anchor_768_steps.pt", weights_only=False)) == 3
+
+
+class _SeedLog(gym.Env):
+    """The least env a SplitSeeds wrapper needs: it records the seeds it is reset with."""
+
+    observation_space = gym.spaces.Box(0.0, 1.0, (1,))
+    action_space = gym.spaces.Box(0.0, 1.0, (1,))
+
+    def __init__(self) -> None:
+        self.seeds: list[int | None] = []
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        self.seeds.append(seed)
+        return np.zeros(1, np.float32), {}
+
+
+def test_split_seeds_replay_a_reproducible_share_of_the_given_worlds() -> None:
+    from falter_gym.agents.envs import SplitSeeds
+
+    replay = (7, 70, 700)
+    a, b = (SplitSeeds(_SeedLog(), "train", 5, stride=2, replay=replay, replay_fraction=0.3) for _ in range(2))
+    plain = SplitSeeds(_SeedLog(), "train", 5, stride=2)
+    seeds, sequence = [], []
+    for k in range(2000):
+        a.count = b.count = plain.count = k
+        seeds.append(a.next_seed())
+        assert b.next_seed() == seeds[-1]  # a pure function of (first, k): the same in every process
+        sequence.append(plain.next_seed())
+    replayed = [s != q for s, q in zip(seeds, sequence)]
+    assert 0.26 < np.mean(replayed) < 0.34  # binomial(2000, 0.3): sd 0.010
+    assert {s for s, r in zip(seeds, replayed) if r} == set(replay)
+    assert all(s == 5 + 2 * k for k, (s, r) in enumerate(zip(seeds, replayed)) if not r)
+    a.count = 0
+    announced = [a.next_seed()]
+    a.reset()
+    announced.append(a.next_seed())
+    a.reset()
+    assert a.env.seeds == announced  # reset takes the seed next_seed announced (world preparation relies on it)
+    with pytest.raises(ValueError, match=r"outside the test split \[1000000, 2000000\)"):
+        SplitSeeds(_SeedLog(), "test", 0, replay=(7,), replay_fraction=0.5)
+
+
+def test_replay_reads_the_failed_training_worlds_of_an_evaluation_and_training_flies_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from falter_gym.agents.config import ReplayParams
+    from falter_gym.agents.envs import SplitSeeds, replay_seeds
+
+    out = tmp_path / "train_eval.json"
+    assert main(["evaluate", "--policy", "random", "--split", "train", "--episodes", "2", "--out", str(out)]) == 0
+    report = json.loads(out.read_text())
+    assert report["split"] == "train" and report["seeds"] == [0, 1]
+    assert [e["seed"] for e in report["episodes"]] == [0, 1]
+    assert report["summary"]["success"]["mean"] == np.mean([e["success"] for e in report["episodes"]])
+    spec = EnvSpec(**HALL_ENV)
+    report["episodes"][0]["success"] = True  # one success, one failure: only the failure is replayed
+    report["episodes"][1]["success"] = False
+    out.write_text(json.dumps(report))
+    assert replay_seeds(ReplayParams(str(out)), spec) == (1,)
+
+    used: list[int] = []
+    real_reset = SplitSeeds.reset
+
+    def spy(self, *, seed=None, options=None):  # type: ignore[no-untyped-def]
+        if self.base == 0 and seed is None:
+            used.append(self.next_seed())
+        return real_reset(self, seed=seed, options=options)
+
+    monkeypatch.setattr(SplitSeeds, "reset", spy)
+    cfg = train_cfg(tmp_path, total_timesteps=128, checkpoint_freq=0, replay={"episodes": str(out), "fraction": 1.0})
+    run = train(cfg).parent
+    assert used and set(used) == {1}  # every training reset replays the failed world
+    assert json.loads((run / "train_summary.json").read_text())["replay_worlds"] == 1
+
+    for change, match in (
+        ({"split": "test"}, "episodes of the 'test' split; allowed: 'train'"),
+        ({"env": {"id": "falter_gym/Corridor-v0"}}, "allowed: this run's env.id falter_gym/Rooms-v0"),
+        ({"episodes": [{"seed": 1, "success": True}]}, "nothing to replay"),
+        ({"episodes": "nonsense"}, "not a falter evaluate --out file"),
+    ):
+        (tmp_path / "bad.json").write_text(json.dumps({**report, **change}))
+        with pytest.raises(ConfigError, match=match):
+            replay_seeds(ReplayParams(str(tmp_path / "bad.json")), spec)
+    with pytest.raises(FileNotFoundError, match="replay.episodes"):
+        replay_seeds(ReplayParams(str(tmp_path / "missing.json")), spec)
+    with pytest.raises(ConfigError, match="replay.fraction"):
+        train_cfg(tmp_path, replay={"episodes": str(out), "fraction": 1.5})

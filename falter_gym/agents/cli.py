@@ -57,7 +57,8 @@ def cmd_average(args: argparse.Namespace) -> int:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from falter_gym.agents.evaluation import evaluate, record_video, split_seeds
-    from falter_gym.agents.metrics import METRICS, summarise
+    from falter_gym.agents.metrics import METRICS, json_safe, summarise
+    from falter_gym.config import atomic_write_text
 
     spec = EnvSpec(id=args.env, config=args.config)
     seeds = split_seeds(args.split, args.episodes, args.offset)
@@ -73,6 +74,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     for m, unit in METRICS.items():
         s = summary[m]
         print(f"{m:>14}: {s['mean']:.3f} [{s['ci_low']:.3f}, {s['ci_high']:.3f}] {unit}")
+    if args.out:
+        report = {
+            "policy": args.policy,
+            "env": {"id": args.env, "config": args.config},
+            "split": args.split,
+            "seeds": seeds,
+            "summary": summary,
+            "episodes": [{k: v for k, v in r.to_json().items() if k != "trajectory"} for r in results],
+        }
+        atomic_write_text(args.out, json.dumps(json_safe(report), indent=1))
+        print(f"episodes and summary: {args.out}")
     if args.video:
         record_video(args.policy, spec, seeds[0], args.video, args.seed)
         print(f"video of episode {seeds[0]}: {args.video}")
@@ -134,6 +146,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     ev.add_argument("--workers", type=int, default=1, help="evaluation processes")
     ev.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     ev.add_argument("--video", default=None, help="also save the first episode as this .mp4")
+    ev.add_argument(
+        "--out",
+        default=None,
+        help="also write the episodes and summary as JSON here (train's replay.episodes reads it)",
+    )
     ev.set_defaults(func=cmd_evaluate)
 
     co = sub.add_parser("compare", help="evaluate several policies on the same episodes; table, plots, videos")

@@ -20,7 +20,14 @@ import numpy as np  # noqa: E402
 from falter_gym.agents.config import CompareConfig  # noqa: E402
 from falter_gym.agents.envs import make_env  # noqa: E402
 from falter_gym.agents.evaluation import evaluate, record_video, split_seeds  # noqa: E402
-from falter_gym.agents.metrics import METRICS, EpisodeResult, iqm_ci, paired_successes, summarise  # noqa: E402
+from falter_gym.agents.metrics import (  # noqa: E402
+    METRICS,
+    EpisodeResult,
+    iqm_ci,
+    json_safe,
+    paired_successes,
+    summarise,
+)
 from falter_gym.agents.policies import ENSEMBLE_PREFIX, ensemble_paths  # noqa: E402
 from falter_gym.config import atomic_write_text, to_dict  # noqa: E402
 from falter_gym.envs.primitives import Kind  # noqa: E402
@@ -335,7 +342,7 @@ def compare(cfg: CompareConfig) -> Path:
             flush=True,
         )
     report["paired"] = paired_table(models)
-    atomic_write_text(out / "results.json", json.dumps(_json_safe(report), indent=1))
+    atomic_write_text(out / "results.json", json.dumps(json_safe(report), indent=1))
     atomic_write_text(out / "results.md", markdown_table(report))
     plot_bars(report, out / "bars.png")
     if cfg.trajectory_episodes:
@@ -347,16 +354,3 @@ def compare(cfg: CompareConfig) -> Path:
         for entry in cfg.policies:
             record_video(entry.policy, cfg.env, seeds[0], str(out / "videos" / f"{entry.name}.mp4"), cfg.seed)
     return out
-
-
-def _json_safe(x: Any) -> Any:
-    """NaN and infinities become null (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, np.generic):
-        return _json_safe(x.item())
-    return x

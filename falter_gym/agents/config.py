@@ -170,6 +170,18 @@ class AnchorParams:
 
 
 @dataclass(frozen=True)
+class ReplayParams:
+    """Replay of hard training worlds: a share of the training resets fly again the training-split worlds
+    where a policy did not succeed, read from ``falter evaluate --split train --out FILE`` (e.g. the
+    DAgger model that PPO fine-tunes), so the updates see more of the situations it fails in."""
+
+    episodes: str | None = param(
+        None, "falter evaluate --split train --out JSON: its unsuccessful episodes' worlds are replayed; None: off"
+    )
+    fraction: float = param(0.5, "share of the training resets that replay one of those worlds", low=0.0, high=1.0)
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """A ``falter train`` run: the algorithm, its env, budget, evaluation and outputs."""
 
@@ -203,6 +215,7 @@ class TrainConfig:
         0, "env steps at the start during which only the value head learns (the actor is frozen)", low=0
     )
     anchor: AnchorParams = nested(AnchorParams, "expert anchor of the actor during PPO (algo ppo; off by default)")
+    replay: ReplayParams = nested(ReplayParams, "replay of the training worlds a policy failed in (off by default)")
     progress_bar: bool = param(True, "show SB3's progress bar")
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(

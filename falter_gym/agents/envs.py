@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import json
 import os
+from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
-from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec
+from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec, ReplayParams
 from falter_gym.agents.memory import MemoryMapObservation
 from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
-from falter_gym.config import save_yaml
+from falter_gym.config import ConfigError, save_yaml
 
 
 class SplitSeeds(gym.Wrapper):
@@ -21,18 +25,42 @@ class SplitSeeds(gym.Wrapper):
     Reset ``k`` uses ``first + k * stride`` (wrapping inside the split's 10^6 seeds), so training envs
     only ever see training worlds and evaluation envs only held-out ones. With ``cycle`` the sequence
     restarts after ``cycle`` resets, and :meth:`restart` starts it again (the same evaluation worlds
-    every time). An explicit ``reset(seed=s)`` is passed through unchanged.
+    every time). With ``replay`` seeds (of the same split) and ``replay_fraction`` > 0, reset ``k`` instead
+    takes one of those, uniformly, with that probability: a draw of a generator seeded by ``(first, k)``,
+    so the choice is reproducible and :meth:`next_seed` can announce it before the reset. An explicit
+    ``reset(seed=s)`` is passed through unchanged.
     """
 
-    def __init__(self, env: gym.Env, split: str, first: int, stride: int = 1, cycle: int | None = None) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        split: str,
+        first: int,
+        stride: int = 1,
+        cycle: int | None = None,
+        replay: Sequence[int] = (),
+        replay_fraction: float = 0.0,
+    ) -> None:
         super().__init__(env)
         if split not in SPLIT_FIRST_SEED:
             raise ValueError(f"split {split!r}: allowed values: {', '.join(SPLIT_FIRST_SEED)}")
         self.base, self.first, self.stride, self.cycle = SPLIT_FIRST_SEED[split], first, stride, cycle
+        outside = [s for s in replay if not self.base <= s < self.base + SPLIT_SIZE]
+        if outside:
+            raise ValueError(
+                f"replay seeds {outside[:3]} lie outside the {split} split [{self.base}, {self.base + SPLIT_SIZE})"
+            )
+        if not 0.0 <= replay_fraction <= 1.0:
+            raise ValueError(f"replay_fraction {replay_fraction}: allowed values: 0 to 1")
+        self.replay, self.replay_fraction = tuple(int(s) for s in replay), replay_fraction if replay else 0.0
         self.count = 0
 
     def next_seed(self) -> int:
         k = self.count % self.cycle if self.cycle else self.count
+        if self.replay_fraction > 0.0:
+            rng = np.random.default_rng((self.first, k))
+            if rng.random() < self.replay_fraction:
+                return self.replay[int(rng.integers(len(self.replay)))]
         return self.base + (self.first + k * self.stride) % SPLIT_SIZE
 
     def restart(self) -> None:
@@ -72,8 +100,39 @@ def save_resolved_env(spec: EnvSpec, path: str | os.PathLike[str]) -> None:
         env.close()
 
 
+def replay_seeds(params: ReplayParams, spec: EnvSpec) -> tuple[int, ...]:
+    """The worlds ``params.episodes`` (a ``falter evaluate --split train --out`` file of ``spec``'s env id)
+    records as unsuccessful, in its order; a file of another split or env, or with no failure, is refused."""
+    path = Path(str(params.episodes))
+    if not path.is_file():
+        raise FileNotFoundError(f"replay.episodes {path} does not exist (write it with falter evaluate --out)")
+    try:
+        report = json.loads(path.read_text())
+        split, env_id, episodes = report["split"], report["env"]["id"], report["episodes"]
+        failed = tuple(int(e["seed"]) for e in episodes if not e["success"])
+    except (ValueError, KeyError, TypeError) as err:
+        raise ConfigError(f"replay.episodes {path}: not a falter evaluate --out file ({err})") from err
+    if split != "train":
+        raise ConfigError(
+            f"replay.episodes {path}: episodes of the {split!r} split; allowed: 'train' (held-out worlds stay unseen)"
+        )
+    if env_id != spec.id:
+        raise ConfigError(f"replay.episodes {path}: episodes of {env_id}, allowed: this run's env.id {spec.id}")
+    if not failed:
+        raise ConfigError(f"replay.episodes {path}: every episode succeeded; nothing to replay")
+    return failed
+
+
 def _factory(
-    spec: EnvSpec, split: str, first: int, stride: int, cycle: int | None, memory_map: int, memory_trail: bool
+    spec: EnvSpec,
+    split: str,
+    first: int,
+    stride: int,
+    cycle: int | None,
+    memory_map: int,
+    memory_trail: bool,
+    replay: Sequence[int] = (),
+    replay_fraction: float = 0.0,
 ) -> Any:
     def init() -> gym.Env:
         # The "module:id" form imports falter_gym (and so registers its envs) inside subprocess workers.
@@ -85,7 +144,7 @@ def _factory(
         )
         if memory_map:
             env = MemoryMapObservation(env, memory_map, memory_trail)
-        return SplitSeeds(Monitor(env), split, first, stride, cycle)
+        return SplitSeeds(Monitor(env), split, first, stride, cycle, replay, replay_fraction)
 
     return init
 
@@ -103,11 +162,17 @@ def make_vec_env(
     cycle: int | None = None,
     memory_map: int = 0,
     memory_trail: bool = False,
+    replay: Sequence[int] = (),
+    replay_fraction: float = 0.0,
 ) -> VecEnv:
     """``n_envs`` Monitor-wrapped envs; env ``i`` resets through seeds ``first + i, first + i + n_envs, ...``
-    of ``split``. With ``memory_map`` > 0 each observation carries the memory image of that side [px]
+    of ``split`` (a ``replay_fraction`` of them replaced by ``replay`` seeds: :class:`SplitSeeds`). With
+    ``memory_map`` > 0 each observation carries the memory image of that side [px]
     (:class:`falter_gym.agents.memory.MemoryMapObservation`), with the trail channel if ``memory_trail``."""
-    fns = [_factory(spec, split, first + i, n_envs, cycle, memory_map, memory_trail) for i in range(n_envs)]
+    fns = [
+        _factory(spec, split, first + i, n_envs, cycle, memory_map, memory_trail, replay, replay_fraction)
+        for i in range(n_envs)
+    ]
     if vec_env not in VEC_ENVS:
         raise ValueError(f"vec_env {vec_env!r}: allowed values: {', '.join(VEC_ENVS)}")
     if vec_env == "subproc" and n_envs > 1:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -174,3 +175,16 @@ def paired_successes(a: Sequence[bool], b: Sequence[bool]) -> dict[str, int]:
         "only_b": int((~x & y).sum()),
         "neither": int((~x & ~y).sum()),
     }
+
+
+def json_safe(x: Any) -> Any:
+    """NaN and infinities become null (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, np.generic):
+        return json_safe(x.item())
+    return x

@@ -32,7 +32,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from falter_gym.agents.config import RESOLVED_ENV_FILE, TRAINING_EVAL_OFFSET, TrainConfig
-from falter_gym.agents.envs import make_vec_env, save_resolved_env
+from falter_gym.agents.envs import make_vec_env, replay_seeds, save_resolved_env
 from falter_gym.agents.networks import DictExtractor
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
 from falter_gym.config import ConfigError, atomic_write_text, save_yaml, to_dict
@@ -213,7 +213,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     previous = json.loads(summary_path.read_text()) if resume and summary_path.exists() else {}
 
     mm = {"memory_map": cfg.policy.memory_map, "memory_trail": cfg.policy.memory_trail}
-    venv = make_vec_env(cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env, **mm)
+    replay = replay_seeds(cfg.replay, cfg.env) if cfg.replay.episodes is not None else ()
+    venv = make_vec_env(
+        cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env, **mm,
+        replay=replay, replay_fraction=cfg.replay.fraction,
+    )  # fmt: skip
     eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes, **mm)
     eval_env = _wrap_normalizer(cfg, eval_env, training=False)
     if checkpoint is not None:
@@ -296,6 +300,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         "init_from": cfg.init_from,
         "init_wall_time_s": previous.get("init_wall_time_s", _init_wall_time(cfg.init_from)),
         "resumed": bool(resume) or previous.get("resumed", False),
+        "replay_worlds": len(replay),
     }
     atomic_write_text(summary_path, json.dumps(summary, indent=2))
     return out / "model.zip"
