@@ -147,3 +147,16 @@ def test_ppo_finetune_anchor_is_ppo_finetune_teach_at_its_parents_step_with_the_
     ]  # fmt: skip
     assert run == load_run_config(TrainConfig, "ppo_finetune_teach", "agents", overrides)
     assert run.ppo.learning_rate == load_run_config(TrainConfig, "ppo_finetune", "agents").ppo.learning_rate
+
+
+def test_ppo_finetune_replay_is_ppo_finetune_teach_with_half_its_resets_replaying_the_dagger_models_failures():
+    from falter_gym.agents.config import TrainConfig, load_run_config
+
+    run = load_run_config(TrainConfig, "ppo_finetune_replay", "agents")
+    overrides = [
+        "name=ppo_finetune_replay",
+        "replay.episodes=runs/dagger_teach_s0/train_eval.json",
+        "replay.fraction=0.5",
+    ]
+    assert run == load_run_config(TrainConfig, "ppo_finetune_teach", "agents", overrides)
+    assert load_run_config(TrainConfig, "ppo_finetune_teach", "agents").replay.episodes is None
