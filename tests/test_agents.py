@@ -563,7 +563,9 @@ def test_laplace_run_selects_epochs_by_the_absolute_error_and_logs_both_errors(t
     absolute = action_error(model.model, model.normalizer, validation, absolute=True)
     assert log["val_error"] == pytest.approx(squared, abs=0)
     assert log["val_abs_error"] == pytest.approx(absolute, abs=0)
-    assert absolute == pytest.approx(min(log["epoch_val_error"]), abs=0) and squared != absolute
+    # (The epochs' errors come from the channels-last weights the fit runs on; the saved model is contiguous,
+    # and some CPUs' conv kernels of the two layouts differ in the last float32 bits.)
+    assert absolute == pytest.approx(min(log["epoch_val_error"]), rel=1e-6) and squared != absolute
 
 
 def test_takeover_is_due_when_the_guard_cylinder_comes_within_the_clearance_now_or_ahead() -> None:
