@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -835,7 +836,8 @@ def test_replay_reads_the_failed_training_worlds_of_an_evaluation_and_training_f
     report["episodes"][0]["success"] = True  # one success, one failure: only the failure is replayed
     report["episodes"][1]["success"] = False
     out.write_text(json.dumps(report))
-    assert replay_seeds(ReplayParams(str(out)), spec) == (1,)
+    with pytest.warns(UserWarning, match="without this run's env.overrides"):  # (the hall is a map override)
+        assert replay_seeds(ReplayParams(str(out)), spec) == (1,)
 
     used: list[int] = []
     real_reset = SplitSeeds.reset
@@ -847,18 +849,24 @@ def test_replay_reads_the_failed_training_worlds_of_an_evaluation_and_training_f
 
     monkeypatch.setattr(SplitSeeds, "reset", spy)
     cfg = train_cfg(tmp_path, total_timesteps=128, checkpoint_freq=0, replay={"episodes": str(out), "fraction": 1.0})
-    run = train(cfg).parent
+    with pytest.warns(UserWarning, match="env.overrides"):
+        run = train(cfg).parent
     assert used and set(used) == {1}  # every training reset replays the failed world
     assert json.loads((run / "train_summary.json").read_text())["replay_worlds"] == 1
 
     for change, match in (
         ({"split": "test"}, "episodes of the 'test' split; allowed: 'train'"),
-        ({"env": {"id": "falter_gym/Corridor-v0"}}, "allowed: this run's env.id falter_gym/Rooms-v0"),
+        (
+            {"env": {"id": "falter_gym/Corridor-v0", "config": "default"}},
+            "allowed: this run's env.id falter_gym/Rooms-v0",
+        ),
+        ({"env": {"id": "falter_gym/Rooms-v0", "config": "other"}}, "and env.config default"),
         ({"episodes": [{"seed": 1, "success": True}]}, "nothing to replay"),
         ({"episodes": "nonsense"}, "not a falter evaluate --out file"),
     ):
         (tmp_path / "bad.json").write_text(json.dumps({**report, **change}))
-        with pytest.raises(ConfigError, match=match):
+        with pytest.raises(ConfigError, match=match), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
             replay_seeds(ReplayParams(str(tmp_path / "bad.json")), spec)
     with pytest.raises(FileNotFoundError, match="replay.episodes"):
         replay_seeds(ReplayParams(str(tmp_path / "missing.json")), spec)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -116,8 +117,17 @@ def replay_seeds(params: ReplayParams, spec: EnvSpec) -> tuple[int, ...]:
         raise ConfigError(
             f"replay.episodes {path}: episodes of the {split!r} split; allowed: 'train' (held-out worlds stay unseen)"
         )
-    if env_id != spec.id:
-        raise ConfigError(f"replay.episodes {path}: episodes of {env_id}, allowed: this run's env.id {spec.id}")
+    if env_id != spec.id or report["env"].get("config") != spec.config:
+        raise ConfigError(
+            f"replay.episodes {path}: episodes of {env_id} ({report['env'].get('config')}), allowed: this run's "
+            f"env.id {spec.id} and env.config {spec.config}"
+        )
+    if spec.overrides:
+        warnings.warn(
+            f"replay.episodes {path} was evaluated without this run's env.overrides, which may change the worlds "
+            "its seeds make",
+            stacklevel=2,
+        )
     if not failed:
         raise ConfigError(f"replay.episodes {path}: every episode succeeded; nothing to replay")
     return failed
