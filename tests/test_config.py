@@ -160,3 +160,17 @@ def test_ppo_finetune_replay_is_ppo_finetune_teach_with_half_its_resets_replayin
     ]
     assert run == load_run_config(TrainConfig, "ppo_finetune_teach", "agents", overrides)
     assert load_run_config(TrainConfig, "ppo_finetune_teach", "agents").replay.episodes is None
+
+
+def test_ppo_finetune_anchored_is_session_32s_command_line():
+    """The preset is the config session 32's anchored runs resolved to (``ppo_finetune_anchor`` with its
+    overrides), only its name differs."""
+    from falter_gym.agents.config import TrainConfig, load_run_config
+
+    run = load_run_config(TrainConfig, "ppo_finetune_anchored", "agents")
+    overrides = [
+        "name=ppo_finetune_anchored", "ppo.learning_rate=0.00001", "ppo.target_kl=0.01",
+        "anchor.learning_rate=0.00001", "anchor.steps=2",
+    ]  # fmt: skip
+    assert run == load_run_config(TrainConfig, "ppo_finetune_anchor", "agents", overrides)
+    assert (run.anchor.steps, run.anchor.batch_size, run.ppo.learning_rate) == (2, 128, 1e-5)

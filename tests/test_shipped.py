@@ -82,6 +82,7 @@ def test_every_compare_config_loads_and_names_policy_specs(path: Path) -> None:
         ("results-session28", "session28"),
         ("results-session29", "session29"),
         ("results-session30", "session30"),
+        ("results-session32", "session32"),
     ],
 )
 def test_readme_results_table_is_the_committed_compare_output(marker: str, report: str) -> None:

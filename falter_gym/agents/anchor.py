@@ -7,8 +7,10 @@ DAgger policy fell from 0.650 to 0.240 success on 200 validation worlds over 210
 gradient moves the actor, the squared error to the expert's actions on the states DAgger visited moves it
 back, so it keeps the expert's behaviour wherever the returns do not keep pushing it away.
 Measured (README, "Session 31"): at 5e-5 it stops the collapse (0.570, still below the DAgger start); at
-1e-5 it holds the policy at its DAgger level in two seeds, losing seed 0's unanchored gain; 2 steps a
-PPO update instead of 8: seed 2 0.710 against 0.690 (one seed).
+1e-5 it holds the policy at its DAgger level in two seeds, losing seed 0's unanchored gain. With 2 steps a
+PPO update instead of 8 (``configs/agents/ppo_finetune_anchored.yaml``, README "Session 32") it is above both
+the DAgger model and the unanchored fine-tuning in four seeds of four; IQM success 0.78 over three seeds on the
+100 test episodes (unanchored 0.65, expert 0.87).
 """
 
 from __future__ import annotations
