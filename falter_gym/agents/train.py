@@ -59,12 +59,12 @@ def save_normalizer(norm: VecNormalize, path: Path) -> None:
 
 
 def anchor_state_path(checkpoint: Path) -> Path:
-    """Where the expert anchor's state of ``<prefix>_<N>_steps.zip`` is saved:
-    ``<prefix>_anchor_<N>_steps.pt`` (the naming of SB3's ``<prefix>_vecnormalize_<N>_steps.pkl``)."""
+    """Where the expert anchor's state of checkpoint ``rl_model_<N>_steps.zip`` is saved:
+    ``rl_model_anchor_<N>_steps.pt`` (the naming of SB3's ``rl_model_vecnormalize_<N>_steps.pkl``)."""
     m = _CHECKPOINT.search(checkpoint.name)
     if m is None:
-        raise ValueError(f"{checkpoint} is not a checkpoint <prefix>_<N>_steps.zip")
-    return checkpoint.with_name(f"{checkpoint.name[: m.start()]}rl_model_anchor_{m.group(1)}_steps.pt")
+        raise ValueError(f"{checkpoint} is not a checkpoint rl_model_<N>_steps.zip")
+    return checkpoint.with_name(f"rl_model_anchor_{m.group(1)}_steps.pt")
 
 
 class AtomicCheckpoint(CheckpointCallback):
