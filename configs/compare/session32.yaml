@@ -1,5 +1,5 @@
-# Session 32: the expert anchor with 2 steps a PPO update (configs/agents/ppo_finetune_anchor.yaml at 1e-5,
-# target_kl 0.01, anchor.steps 2, anchor.learning_rate 1e-5) against the same seeds' unanchored fine-tuning
+# Session 32: the expert anchor with 2 steps a PPO update (configs/agents/ppo_finetune_anchored.yaml: the
+# runs' ppo_finetune_anchor at 1e-5, target_kl 0.01, anchor.steps 2, anchor.learning_rate 1e-5) against the same seeds' unanchored fine-tuning
 # (configs/agents/ppo_finetune_teach.yaml) and their DAgger models (configs/agents/dagger_teach.yaml),
 # training seeds 0-2, all trained on session 32's host (faster than session 30's; the DAgger models differ
 # from session 30's), on the same 100 held-out Rooms-v0 episodes (offset 0) as configs/compare/session30.yaml.

@@ -15,7 +15,7 @@ the DAgger model and the unanchored fine-tuning in four seeds of four; IQM succe
 
 from __future__ import annotations
 
-import os
+import io
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,7 @@ from falter_gym.agents.config import AnchorParams
 from falter_gym.agents.imitate import Dataset, obs_tensors
 from falter_gym.agents.memory import MAP_KEY
 from falter_gym.agents.train import actor_frozen
+from falter_gym.config import atomic_write_bytes
 
 
 def dataset_shapes(data: Dataset) -> dict[str, tuple[int, ...]]:
@@ -100,9 +101,9 @@ class ExpertAnchor(BaseCallback):
 
     def save_state(self, path: Path) -> None:
         """Write :meth:`state` to ``path`` atomically."""
-        tmp = path.with_name(f".{path.name}.tmp")
-        th.save(self.state(), tmp)
-        os.replace(tmp, path)
+        buf = io.BytesIO()
+        th.save(self.state(), buf)
+        atomic_write_bytes(path, buf.getvalue())
 
     def load_state(self, path: Path) -> None:
         try:

@@ -81,7 +81,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
             "split": args.split,
             "seeds": seeds,
             "summary": summary,
-            "episodes": [{k: v for k, v in r.to_json().items() if k != "trajectory"} for r in results],
+            "episodes": [r.to_json(trajectory=False) for r in results],
         }
         atomic_write_text(args.out, json.dumps(json_safe(report), indent=1))
         print(f"episodes and summary: {args.out}")

@@ -322,7 +322,7 @@ def compare(cfg: CompareConfig) -> Path:
             "summary": summarise(res, samples=cfg.bootstrap_samples, seed=cfg.seed),
             "training": training_info(entry.policy),
             "eval_wall_time_s": time.perf_counter() - t0,
-            "episodes": [{k: v for k, v in r.to_json().items() if k != "trajectory"} for r in res],
+            "episodes": [r.to_json(trajectory=False) for r in res],
         }
         models[entry.name] = [res]
         if entry.other_seeds:

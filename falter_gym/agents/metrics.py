@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -72,9 +72,12 @@ class EpisodeResult:
             raise KeyError(f"unknown metric {name!r}; allowed: {', '.join(METRICS)}")
         return float(getattr(self, name))
 
-    def to_json(self) -> dict:
-        d = asdict(self)
-        d["trajectory"] = np.round(self.trajectory, 3).tolist()
+    def to_json(self, trajectory: bool = True) -> dict:
+        """The fields and every metric of :data:`METRICS` (undefined ones null); the trajectory rounded to
+        1 mm, or left out with ``trajectory=False``."""
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "trajectory"}
+        if trajectory:
+            d["trajectory"] = np.round(self.trajectory, 3).tolist()
         for m in METRICS:
             v = self.metric(m)
             d[m] = v if math.isfinite(v) else None

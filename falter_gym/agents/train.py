@@ -80,9 +80,10 @@ class AtomicCheckpoint(CheckpointCallback):
             norm = self.model.get_vec_normalize_env()
             if self.save_vecnormalize and norm is not None:
                 save_normalizer(norm, Path(self._checkpoint_path("vecnormalize_", extension="pkl")))
+            model_path = Path(self._checkpoint_path(extension="zip"))
             if self.anchor is not None:
-                self.anchor.save_state(Path(self._checkpoint_path("anchor_", extension="pt")))
-            save_model(self.model, Path(self._checkpoint_path(extension="zip")))
+                self.anchor.save_state(anchor_state_path(model_path))
+            save_model(self.model, model_path)
         return True
 
 
