@@ -11,6 +11,12 @@ Measured (README, "Session 31"): at 5e-5 it stops the collapse (0.570, still bel
 PPO update instead of 8 (``configs/agents/ppo_finetune_anchored.yaml``, README "Session 32") it is above both
 the DAgger model and the unanchored fine-tuning in four seeds of four; IQM success 0.78 over three seeds on the
 100 test episodes (unanchored 0.65, expert 0.87).
+
+With ``anchor.online_expert`` the anchor also fits the expert's actions on the fine-tuning's own states:
+each training env runs the expert alongside (:class:`falter_gym.agents.labels.ExpertLabels`), the
+anchor keeps the most recent ``online_capacity`` labelled rollout states (:class:`OnlineLabels`) and draws
+``online_fraction`` of each minibatch from them, the rest from the dataset: DAgger's relabelling, continued
+where PPO takes the policy.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from falter_gym.agents.config import AnchorParams
 from falter_gym.agents.imitate import Dataset, obs_tensors
+from falter_gym.agents.labels import EXPERT_ACTION
 from falter_gym.agents.memory import MAP_KEY
 from falter_gym.agents.train import actor_frozen
 from falter_gym.config import atomic_write_bytes
@@ -54,6 +61,48 @@ def check_dataset(data: Dataset, observation_space: object, action_space: object
         raise ValueError(f"anchor.dataset {path}: actions of shape {data.action.shape[1:]}, allowed: {allowed}")
 
 
+class OnlineLabels:
+    """A ring buffer of expert-labelled rollout states (the most recent ``capacity``): unnormalised
+    observations (``depth``, ``state``, the memory image if any) with the expert's actions, read by the
+    anchor as a :class:`falter_gym.agents.imitate.Dataset` (:meth:`dataset`). Its arrays are allocated
+    from the first sample's shapes."""
+
+    def __init__(self, capacity: int) -> None:
+        self.capacity = capacity
+        self.size = 0
+        self.added = 0
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs: dict[str, np.ndarray], action: np.ndarray) -> None:
+        """One labelled state: ``obs`` one env's observation (unnormalised), ``action`` (4,) the expert's."""
+        sample = {**{key: np.asarray(value) for key, value in obs.items()}, "action": np.asarray(action, np.float32)}
+        if not self._arrays:
+            self._arrays = {key: np.zeros((self.capacity, *v.shape), v.dtype) for key, v in sample.items()}
+        if set(sample) != set(self._arrays):
+            raise ValueError(
+                f"rollout observation keys {sorted(obs)}, expected {sorted(set(self._arrays) - {'action'})}"
+            )
+        i = self.added % self.capacity
+        for key, value in sample.items():
+            self._arrays[key][i] = value
+        self.added += 1
+        self.size = min(self.added, self.capacity)
+
+    def dataset(self) -> Dataset:
+        """The labelled states held (views of the buffer, in slot order)."""
+        a, n = self._arrays, self.size
+        return Dataset(
+            depth=a["depth"][:n],
+            state=a["state"][:n].astype(np.float32, copy=False),
+            action=a["action"][:n],
+            episode=np.zeros(n, np.int64),
+            map=a[MAP_KEY][:n] if MAP_KEY in a else None,
+        )
+
+
 class ExpertAnchor(BaseCallback):
     """After every PPO update (at the start of the next rollout, once per update), ``params.steps``
     Adam steps on the mean squared error [action units²] between the actor's mean action and the expert's
@@ -62,16 +111,30 @@ class ExpertAnchor(BaseCallback):
     (``frozen_until`` env steps: :class:`falter_gym.agents.train.CriticWarmup`) are skipped. Logs
     ``anchor/loss`` (the mean of the steps' losses) with each update.
 
+    With ``params.online_expert`` (the training envs wrapped in
+    :class:`falter_gym.agents.labels.ExpertLabels`) every rollout step's labelled observations go into an
+    :class:`OnlineLabels` buffer, and ``params.online_fraction`` of each minibatch is drawn from it (all of
+    it without a dataset; steps are skipped while it is empty). Logs ``anchor/online_states``.
+
     Its own state (Adam's moments, the sampling RNG) is saved with each checkpoint
     (:meth:`save_state`, by :class:`falter_gym.agents.train.AtomicCheckpoint`) and restored from
-    ``resume_from`` when training starts, so ``--resume`` continues the anchor where it stopped."""
+    ``resume_from`` when training starts, so ``--resume`` continues the anchor where it stopped (the online
+    buffer, up to a gigabyte, is not saved: a resumed run labels its states afresh)."""
 
     def __init__(
-        self, data: Dataset, params: AnchorParams, seed: int, frozen_until: int = 0, resume_from: Path | None = None
+        self,
+        data: Dataset | None,
+        params: AnchorParams,
+        seed: int,
+        frozen_until: int = 0,
+        resume_from: Path | None = None,
     ) -> None:
         super().__init__()
+        if data is None and params.online_expert is None:
+            raise ValueError("ExpertAnchor needs anchor.dataset or anchor.online_expert (or both)")
         self.data = data
         self.params = params
+        self.online = OnlineLabels(params.online_capacity) if params.online_expert is not None else None
         self.rng = np.random.default_rng(seed)
         self.frozen_until = frozen_until
         self.resume_from = resume_from
@@ -81,14 +144,17 @@ class ExpertAnchor(BaseCallback):
     def from_file(
         cls, params: AnchorParams, seed: int, frozen_until: int = 0, resume_from: Path | None = None
     ) -> ExpertAnchor:
-        if params.dataset is None:
-            raise ValueError("ExpertAnchor needs anchor.dataset (a falter imitate dataset.npz)")
-        if not Path(params.dataset).is_file():
-            raise FileNotFoundError(f"anchor.dataset {params.dataset} does not exist")
-        return cls(Dataset.load(params.dataset), params, seed, frozen_until, resume_from)
+        """The anchor of ``params``, its dataset (if any) read from ``params.dataset``."""
+        data = None
+        if params.dataset is not None:
+            if not Path(params.dataset).is_file():
+                raise FileNotFoundError(f"anchor.dataset {params.dataset} does not exist")
+            data = Dataset.load(params.dataset)
+        return cls(data, params, seed, frozen_until, resume_from)
 
     def _on_training_start(self) -> None:
-        check_dataset(self.data, self.model.observation_space, self.model.action_space, str(self.params.dataset))
+        if self.data is not None:
+            check_dataset(self.data, self.model.observation_space, self.model.action_space, str(self.params.dataset))
         policy = self.model.policy
         self.optimizer = th.optim.Adam(policy.parameters(), lr=self.params.learning_rate)
         self.updates_seen = self.model._n_updates
@@ -113,14 +179,32 @@ class ExpertAnchor(BaseCallback):
         except Exception as err:  # noqa: BLE001
             raise ValueError(f"--resume: {path} is not an anchor state of this policy ({err})") from err
 
-    def step(self) -> float:
-        """One anchor step; returns its loss."""
-        policy = self.model.policy
-        idx = self.rng.integers(0, len(self.data), size=min(self.params.batch_size, len(self.data)))
-        obs = obs_tensors(self.data, idx, self.model.get_vec_normalize_env(), policy.device)
-        target = th.as_tensor(self.data.action[idx], device=policy.device)
+    def _sources(self) -> list[tuple[Dataset, int]]:
+        """(dataset, samples drawn from it) for one minibatch: the online share from the rollouts' labels
+        (all of the batch without a dataset), the rest from the dataset; none while there is nothing."""
+        batch = self.params.batch_size
+        online = self.online.dataset() if self.online is not None and len(self.online) else None
+        if self.data is None:
+            return [] if online is None else [(online, min(batch, len(online)))]
+        if online is None:
+            return [(self.data, min(batch, len(self.data)))]
+        k = min(int(round(self.params.online_fraction * batch)), len(online))
+        return [(d, n) for d, n in ((self.data, min(batch - k, len(self.data))), (online, k)) if n > 0]
+
+    def step(self) -> float | None:
+        """One anchor step; returns its loss (None: no labelled state yet)."""
+        sources = self._sources()
+        if not sources:
+            return None
+        policy, norm = self.model.policy, self.model.get_vec_normalize_env()
+        parts, targets = [], []
+        for data, n in sources:
+            idx = self.rng.integers(0, len(data), size=n)
+            parts.append(obs_tensors(data, idx, norm, policy.device))
+            targets.append(th.as_tensor(data.action[idx], device=policy.device))
+        obs = {key: th.cat([part[key] for part in parts]) for key in parts[0]}
         mean = policy.get_distribution(obs).distribution.mean
-        loss = ((mean - target) ** 2).mean()
+        loss = ((mean - th.cat(targets)) ** 2).mean()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
@@ -131,12 +215,25 @@ class ExpertAnchor(BaseCallback):
         if self.model._n_updates == self.updates_seen:
             return  # no PPO update since the last anchor (the first rollout)
         self.updates_seen = self.model._n_updates
+        if self.online is not None:
+            self.logger.record("anchor/online_states", len(self.online))
         if actor_frozen(self.model.num_timesteps, self.frozen_until):
             return  # (the update that just ran)
         self.model.policy.set_training_mode(True)
-        losses = [self.step() for _ in range(self.params.steps)]
+        losses = [loss for loss in (self.step() for _ in range(self.params.steps)) if loss is not None]
         self.model.policy.set_training_mode(False)  # the rollout acts in evaluation mode
-        self.logger.record("anchor/loss", float(np.mean(losses)))
+        if losses:
+            self.logger.record("anchor/loss", float(np.mean(losses)))
 
     def _on_step(self) -> bool:
+        if self.online is None:
+            return True
+        infos, dones = self.locals["infos"], self.locals["dones"]
+        norm = self.model.get_vec_normalize_env()
+        obs = norm.get_original_obs() if norm is not None else self.locals["new_obs"]
+        for i, info in enumerate(infos):
+            # An episode's end returns the next episode's first observation, labelled in the reset's info
+            # (not this step's): left out, one state an episode.
+            if not dones[i] and EXPERT_ACTION in info:
+                self.online.add({key: value[i] for key, value in obs.items()}, info[EXPERT_ACTION])
         return True

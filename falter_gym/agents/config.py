@@ -159,7 +159,9 @@ class OffPolicyParams(OptimParams):
 class AnchorParams:
     """An expert anchor for PPO fine-tuning (falter_gym.agents.anchor.ExpertAnchor): after each PPO update,
     ``steps`` minibatch steps pull the actor's mean action toward the expert's actions of an imitation
-    dataset (squared error), so the policy leaves the expert only where the returns keep pushing it."""
+    dataset (squared error), so the policy leaves the expert only where the returns keep pushing it. With
+    ``online_expert`` the expert also labels the states of the fine-tuning's own rollouts (DAgger's
+    relabelling, continued during PPO), and the anchor fits those too (or only those, without a dataset)."""
 
     dataset: str | None = param(
         None, "expert-labelled dataset (.npz written by falter imitate, e.g. runs/<name>/dataset.npz); None: off"
@@ -167,6 +169,22 @@ class AnchorParams:
     steps: int = param(8, "minibatch steps after each PPO update", low=1)
     batch_size: int = param(256, "samples per minibatch step", low=1)
     learning_rate: float = param(5e-5, "the anchor's own Adam learning rate", low=0.0)
+    online_expert: str | None = param(
+        None,
+        "expert preset (configs/expert) or YAML path that labels the fine-tuning's own rollouts: each training "
+        "env runs it alongside (falter_gym.agents.labels.ExpertLabels) and the anchor also fits its actions on "
+        "the states the policy visits; None: off",
+    )
+    online_fraction: float = param(
+        0.5, "with online_expert and a dataset: share of each anchor minibatch drawn from the rollouts' labels",
+        low=0.0, high=1.0,
+    )  # fmt: skip
+    online_capacity: int = param(100_000, "with online_expert: the most recent labelled rollout states kept", low=1)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the anchor runs: it has a dataset, an online expert, or both."""
+        return self.dataset is not None or self.online_expert is not None
 
 
 @dataclass(frozen=True)
@@ -225,8 +243,11 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.algo != "ppo" and (self.init_from is not None or self.critic_warmup_steps):
             raise ValueError(f"init_from and critic_warmup_steps work with algo ppo only (got algo {self.algo!r})")
-        if self.algo != "ppo" and self.anchor.dataset is not None:
-            raise ValueError(f"anchor.dataset works with algo ppo only (got algo {self.algo!r}); allowed: null")
+        if self.algo != "ppo" and self.anchor.enabled:
+            raise ValueError(
+                f"anchor.dataset and anchor.online_expert work with algo ppo only (got algo {self.algo!r}); "
+                "allowed: null"
+            )
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from falter_gym.agents.config import SPLIT_FIRST_SEED, SPLIT_SIZE, VEC_ENVS, EnvSpec, ReplayParams
+from falter_gym.agents.labels import ExpertLabels
 from falter_gym.agents.memory import MemoryMapObservation
 from falter_gym.agents.vec_env import GroupedSubprocVecEnv, InlineSubprocVecEnv
 from falter_gym.config import ConfigError, save_yaml
@@ -143,6 +144,7 @@ def _factory(
     memory_trail: bool,
     replay: Sequence[int] = (),
     replay_fraction: float = 0.0,
+    expert_labels: str | None = None,
 ) -> Any:
     def init() -> gym.Env:
         # The "module:id" form imports falter_gym (and so registers its envs) inside subprocess workers.
@@ -152,6 +154,8 @@ def _factory(
             config=spec.config,
             **dict(spec.overrides),
         )
+        if expert_labels is not None:
+            env = ExpertLabels(env, expert_labels)
         if memory_map:
             env = MemoryMapObservation(env, memory_map, memory_trail)
         return SplitSeeds(Monitor(env), split, first, stride, cycle, replay, replay_fraction)
@@ -174,13 +178,18 @@ def make_vec_env(
     memory_trail: bool = False,
     replay: Sequence[int] = (),
     replay_fraction: float = 0.0,
+    expert_labels: str | None = None,
 ) -> VecEnv:
     """``n_envs`` Monitor-wrapped envs; env ``i`` resets through seeds ``first + i, first + i + n_envs, ...``
     of ``split`` (a ``replay_fraction`` of them replaced by ``replay`` seeds: :class:`SplitSeeds`). With
     ``memory_map`` > 0 each observation carries the memory image of that side [px]
-    (:class:`falter_gym.agents.memory.MemoryMapObservation`), with the trail channel if ``memory_trail``."""
+    (:class:`falter_gym.agents.memory.MemoryMapObservation`), with the trail channel if ``memory_trail``.
+    With ``expert_labels`` (an expert preset) each env's infos carry that expert's action for the returned
+    observation (:class:`falter_gym.agents.labels.ExpertLabels`)."""
     fns = [
-        _factory(spec, split, first + i, n_envs, cycle, memory_map, memory_trail, replay, replay_fraction)
+        _factory(
+            spec, split, first + i, n_envs, cycle, memory_map, memory_trail, replay, replay_fraction, expert_labels
+        )
         for i in range(n_envs)
     ]
     if vec_env not in VEC_ENVS:

@@ -10,7 +10,8 @@ and CSV logs, ``--resume`` and initialisation from an imitation model; one run f
     runs/<name>/train_summary.json     timesteps, wall time, main-process CPU time
 
 With ``anchor.dataset`` an :class:`falter_gym.agents.anchor.ExpertAnchor` pulls the actor toward the expert's
-actions of an imitation dataset after each PPO update.
+actions of an imitation dataset after each PPO update; with ``anchor.online_expert`` also (or only) toward the
+actions that expert gives on the rollouts' own states (``runs/<name>/expert.yaml``: its resolved preset).
 """
 
 from __future__ import annotations
@@ -31,10 +32,11 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, Check
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from falter_gym.agents.config import RESOLVED_ENV_FILE, TRAINING_EVAL_OFFSET, TrainConfig
+from falter_gym.agents.config import RESOLVED_ENV_FILE, RESOLVED_EXPERT_FILE, TRAINING_EVAL_OFFSET, TrainConfig
 from falter_gym.agents.envs import make_vec_env, replay_seeds, save_resolved_env
 from falter_gym.agents.networks import DictExtractor
 from falter_gym.agents.policies import ALGO_CLASSES, detect_algo, load_normalizer, vecnormalize_path
+from falter_gym.baselines.expert import load_expert_config
 from falter_gym.config import ConfigError, atomic_write_text, save_yaml, to_dict
 
 if TYPE_CHECKING:
@@ -215,9 +217,14 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
 
     mm = {"memory_map": cfg.policy.memory_map, "memory_trail": cfg.policy.memory_trail}
     replay = replay_seeds(cfg.replay, cfg.env) if cfg.replay.episodes is not None else ()
+    if cfg.anchor.online_expert is not None:  # saved beside the config, as falter imitate saves its expert
+        try:
+            save_yaml(load_expert_config(cfg.anchor.online_expert), out / RESOLVED_EXPERT_FILE)
+        except ConfigError as err:
+            raise ConfigError(f"anchor.online_expert: {err}") from err
     venv = make_vec_env(
         cfg.env, cfg.n_envs, "train", cfg.seed * TRAIN_SEED_STRIDE, cfg.vec_env, **mm,
-        replay=replay, replay_fraction=cfg.replay.fraction,
+        replay=replay, replay_fraction=cfg.replay.fraction, expert_labels=cfg.anchor.online_expert,
     )  # fmt: skip
     eval_env = make_vec_env(cfg.env, 1, "test", TRAINING_EVAL_OFFSET, "dummy", cycle=cfg.n_eval_episodes, **mm)
     eval_env = _wrap_normalizer(cfg, eval_env, training=False)
@@ -242,7 +249,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     if cfg.critic_warmup_steps and cfg.algo == "ppo":
         callbacks.append(CriticWarmup(cfg.critic_warmup_steps))
     anchor = None
-    if cfg.anchor.dataset is not None:
+    if cfg.anchor.enabled:
         from falter_gym.agents.anchor import ExpertAnchor  # (it reads imitate's datasets; imitate imports train)
 
         saved = anchor_state_path(checkpoint) if checkpoint is not None else None
