@@ -174,3 +174,14 @@ def test_ppo_finetune_anchored_is_session_32s_command_line():
     ]  # fmt: skip
     assert run == load_run_config(TrainConfig, "ppo_finetune_anchor", "agents", overrides)
     assert (run.anchor.steps, run.anchor.batch_size, run.ppo.learning_rate) == (2, 128, 1e-5)
+
+
+def test_ppo_finetune_online_is_the_anchored_recipe_with_the_teacher_labelling_half_its_minibatches():
+    from falter_gym.agents.config import ImitateConfig, TrainConfig, load_run_config
+
+    run = load_run_config(TrainConfig, "ppo_finetune_online", "agents")
+    overrides = ["name=ppo_finetune_online", "anchor.online_expert=teacher", "anchor.online_fraction=0.5"]
+    assert run == load_run_config(TrainConfig, "ppo_finetune_anchored", "agents", overrides)
+    assert run.anchor.enabled and run.anchor.online_capacity == 100_000
+    imitation = load_run_config(ImitateConfig, "dagger_teach", "agents")
+    assert run.anchor.online_expert == imitation.expert  # the teacher of the DAgger model it starts from
