@@ -65,7 +65,8 @@ def test_every_compare_config_loads_and_names_policy_specs(path: Path) -> None:
 @pytest.mark.parametrize(
     ("marker", "report"),
     [
-        ("results", "full"),
+        ("results", "agents"),
+        ("results-full", "full"),
         ("results-session11", "session11"),
         ("results-session15", "session15"),
         ("results-session16", "session16"),

@@ -16,7 +16,8 @@ With ``anchor.online_expert`` the anchor also fits the expert's actions on the f
 each training env runs the expert alongside (:class:`falter_gym.agents.labels.ExpertLabels`), the
 anchor keeps the most recent ``online_capacity`` labelled rollout states (:class:`OnlineLabels`) and draws
 ``online_fraction`` of each minibatch from them, the rest from the dataset: DAgger's relabelling, continued
-where PPO takes the policy.
+where PPO takes the policy. Measured on seed 0 (README, "Measured: expert versus learned agents"): no gain,
+0.69 success on the 100 test episodes (dataset only: 0.78) and 0.720 on 200 validation worlds (0.730).
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import EngFormatter  # noqa: E402
 
 from falter_gym.agents.config import CompareConfig  # noqa: E402
 from falter_gym.agents.envs import make_env  # noqa: E402
@@ -176,7 +177,7 @@ def plot_bars(report: dict[str, Any], path: Path) -> None:
         ax.bar(names, means, yerr=[np.nan_to_num(means - lo), np.nan_to_num(hi - means)], capsize=4, color="#6a8caf")
         ax.set_title(f"{metric} (95 % CI)")
         ax.set_ylim(0, 1)
-        ax.tick_params(axis="x", rotation=30)
+        plt.setp(ax.get_xticklabels(), rotation=30, ha="right", rotation_mode="anchor")
     fig.tight_layout()
     _save(fig, path)
 
@@ -272,6 +273,8 @@ def plot_learning_curves(runs: list[str], path: Path) -> bool:
     axes[0].set(title="held-out success rate", xlabel="env steps")
     axes[1].set(title="training episode return", xlabel="env steps")
     axes[2].set(title="imitation: held-out action MSE", xlabel="DAgger round (0 = BC)")
+    for ax in axes[:2]:
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))
     for ax in axes:
         if ax.lines:
             ax.legend(fontsize=7)
