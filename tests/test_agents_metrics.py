@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -136,3 +138,30 @@ def test_body_gap_of_the_guard_cylinder_hand_computed() -> None:
     cloud = rng.uniform([-3.0, -3.0, -1.0], [8.0, 3.0, 4.0], size=(200, 3))
     gap, dist = body_gap(cloud, prims, 0.0, 0.0), surface_distance(cloud, prims)
     assert np.all(gap <= dist + 1e-12) and np.all(gap >= dist / math.sqrt(2.0) - 1e-12)
+
+
+def test_learning_curves_draw_each_run_in_one_colour_in_every_panel(tmp_path: Path, monkeypatch) -> None:
+    """An RL run (held-out success + training return) and an imitation run (action error a round): every
+    line of a run has that run's colour, the two runs differ, and the data drawn is the files'."""
+    import falter_gym.agents.compare as compare_mod
+
+    rl, il = tmp_path / "ppo_run", tmp_path / "dagger_run"
+    rl.mkdir()
+    il.mkdir()
+    np.savez(rl / "evaluations.npz", timesteps=np.array([100, 200]), successes=np.array([[1, 0], [1, 1]]))
+    (rl / "progress.csv").write_text("time/total_timesteps,rollout/ep_rew_mean\n200,2.5\n100,1.0\n")
+    (il / "imitation_log.json").write_text(json.dumps([{"round": 0, "val_error": 0.5}, {"round": 1, "val_error": 0.3}]))
+    figures = []
+    monkeypatch.setattr(compare_mod, "_save", lambda fig, path: figures.append(fig))
+    assert compare_mod.plot_learning_curves([str(rl), str(il)], tmp_path / "curves.png")
+    (fig,) = figures
+    lines = {ax.get_title(): ax.lines for ax in fig.axes}
+    success, ret, error = (
+        lines[t] for t in ("held-out success rate", "training episode return", "imitation: held-out action MSE")
+    )
+    assert [ln.get_label() for ln in success + ret + error] == ["ppo_run", "ppo_run", "dagger_run"]
+    np.testing.assert_allclose(success[0].get_ydata(), [0.5, 1.0])
+    np.testing.assert_allclose(ret[0].get_xdata(), [100, 200])  # sorted by env step
+    np.testing.assert_allclose(error[0].get_ydata(), [0.5, 0.3])
+    assert success[0].get_color() == ret[0].get_color() != error[0].get_color()
+    assert not compare_mod.plot_learning_curves([str(tmp_path / "empty")], tmp_path / "none.png")

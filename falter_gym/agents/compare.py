@@ -252,23 +252,24 @@ def plot_learning_curves(runs: list[str], path: Path) -> bool:
     action error per round (imitation runs). Returns False when no run has logs."""
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
     drawn = False
-    for run in runs:
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, run in enumerate(runs):
         folder = Path(run)
-        label = folder.name
+        style = {"label": folder.name, "color": colors[i % len(colors)]}  # one colour a run in every panel
         evals = folder / "evaluations.npz"
         if evals.is_file():
             with np.load(evals) as d:
                 if "successes" in d:
-                    axes[0].plot(d["timesteps"], d["successes"].mean(axis=1), marker="o", label=label)
+                    axes[0].plot(d["timesteps"], d["successes"].mean(axis=1), marker="o", **style)
                     drawn = True
         curve = training_curve(folder)
         if curve is not None:
-            axes[1].plot(*curve, label=label)
+            axes[1].plot(*curve, **style)
             drawn = True
         log = folder / "imitation_log.json"
         if log.is_file():
             rounds = json.loads(log.read_text())
-            axes[2].plot([r["round"] for r in rounds], [r["val_error"] for r in rounds], marker="o", label=label)
+            axes[2].plot([r["round"] for r in rounds], [r["val_error"] for r in rounds], marker="o", **style)
             drawn = True
     axes[0].set(title="held-out success rate", xlabel="env steps")
     axes[1].set(title="training episode return", xlabel="env steps")
