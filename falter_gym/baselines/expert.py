@@ -23,6 +23,7 @@ from falter_gym.baselines.kernels import (
     band_window,
     map_frame_points,
     mark_band_rays,
+    mark_points_seen,
     nearest_free,
     rays_meet_known,
     tube_first_hit,
@@ -490,6 +491,7 @@ class FalterExpert:
         self._observed_until = self.cfg.observed_after or self.cfg.squeeze_after
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, ...]] = {}
+        self._ring_index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.known_maps: Callable[[int], KnownMap] | None = None
         """Env index -> that env's :class:`KnownMap` at its current episode; set by :meth:`from_env`."""
@@ -830,10 +832,9 @@ class FalterExpert:
         lo, hi = centres - c.band_half - hc, centres + c.band_half - hc  # (bands, 1)
         assert omap.seen is not None
         mark_band_rays(omap.seen, p, off, rays, reach, lo, hi, c.map_resolution, steps, memory.yaw, omap.resolution)
-        disc = p + self._own_disc
         for k, zc in enumerate(c.band_centres):  # only the bands the copter's body sweeps at this height
             if abs(zc - height) <= c.band_half:
-                omap.mark_seen(disc, k)
+                mark_points_seen(omap, p, self._own_disc, k)
 
     def _plan_mapping(self, depth: np.ndarray, state: np.ndarray, memory: ExpertMemory) -> PlanResult:
         """The mapping planner's frame; ``depth`` clamped metres at the mapping resolution (the camera's,
@@ -1221,15 +1222,13 @@ class FalterExpert:
         cells ahead inside the camera's view cone do not block: that occluded space will be seen on the
         way, and the current-frame tube check guards it; the copter's own disc is not in that cone (under a
         hanging obstacle the band above is unobserved there, and must stay blocked)."""
-        c, cam = self.cfg, self.camera
+        c = self.cfg
         occ, lo = frame.window(omap, band, p, half, c.map_min_hits)
         if not c.known_space_only or omap.seen is None:
             return occ, lo, None
         unseen, _ = frame.window(omap, band, p, half, 10**6, unseen_blocks=True)
         if frame.cone is None:  # the same for every band: the window's centre and the yaw are
-            bearing, ring, _, _ = self._cone_geometry(occ.shape[0])
-            rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
-            frame.cone = (rel < math.radians(cam.hfov_deg / 2.0)) & ring
+            frame.cone = self._view_cone(occ.shape[0], yaw)
         hidden = unseen & ~frame.cone
         if own_seen:  # (a band above the copter, with climb_blind)
             _, _, own, dist = self._cone_geometry(occ.shape[0])
@@ -1246,6 +1245,21 @@ class FalterExpert:
             rr, cc = np.mgrid[0:size, 0:size]
             self._index[size] = (rr, cc)
         return self._index[size]
+
+    def _view_cone(self, size: int, yaw: float) -> np.ndarray:
+        """The cells of a ``size`` x ``size`` window centred on the copter that lie in the camera's view
+        cone at ``yaw`` [rad] and in :meth:`_cone_geometry`'s ring: the bearing test on the ring's cells
+        only (the same values as on the whole window, masked by the ring), a fresh writable array."""
+        ring_index = self._ring_index.get(size)
+        if ring_index is None:
+            bearing, ring, _, _ = self._cone_geometry(size)
+            flat = np.flatnonzero(ring)
+            ring_index = self._ring_index[size] = (flat, bearing.reshape(-1)[flat])
+        flat, bearing = ring_index
+        rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
+        cone = np.zeros(size * size, bool)
+        cone[flat] = rel < math.radians(self.camera.hfov_deg / 2.0)
+        return cone.reshape(size, size)
 
     def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """For a ``size`` x ``size`` window centred on the copter's cell: each cell's bearing [rad] from it,

@@ -218,11 +218,10 @@ def _nb_mark_bands(seen, ox, oy, fx, fy, rays, t_end, lo, hi, steps, c, s, resol
             t_lo = max(t_lo, 0.0)
             t_hi = min(t_hi, t_end[r])
             rx, ry = rays[r, 0], rays[r, 1]
-            for t in steps:
-                if t > t_hi:
-                    break
-                if t < t_lo:
-                    continue
+            # The steps in [t_lo, t_hi] by bisection (steps ascend): the same samples as scanning all
+            # steps and skipping those outside, without visiting them.
+            for i in range(np.searchsorted(steps, t_lo), np.searchsorted(steps, t_hi, side="right")):
+                t = steps[i]
                 x = rx * t + fx
                 y = ry * t + fy
                 wx = ox + (c * x - s * y)
@@ -396,6 +395,35 @@ def map_frame_points(
         float(omap.resolution),
         np.asarray(omap.band_centres, float),
         float(omap.band_half),
+    )
+
+
+@_jit
+def _nb_mark_points(seen, band, ox, oy, offsets, resolution):  # type: ignore[no-untyped-def]
+    n = seen.shape[1]
+    half = n // 2
+    for i in range(offsets.shape[0]):
+        row = int(np.floor((oy + offsets[i, 1]) / resolution)) + half
+        col = int(np.floor((ox + offsets[i, 0]) / resolution)) + half
+        if 0 <= row < n and 0 <= col < n:
+            seen[band, row, col] = True
+
+
+def mark_points_seen(omap: ObstacleMap, origin: np.ndarray, offsets: np.ndarray, band: int) -> None:
+    """Exactly ``omap.mark_seen(origin + offsets, band)`` (:meth:`ObstacleMap.mark_seen`: the same cells,
+    off-map points left out): the cells of the ``(N, 2)`` points ``origin + offsets`` [m] observed in
+    ``band``, in one compiled loop (the expert's own disc, every frame)."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        omap.mark_seen(np.asarray(origin, float) + offsets, band)
+        return
+    assert omap.seen is not None
+    _nb_mark_points(
+        omap.seen,
+        int(band),
+        float(origin[0]),
+        float(origin[1]),
+        np.ascontiguousarray(offsets, dtype=float).reshape(-1, 2),
+        float(omap.resolution),
     )
 
 

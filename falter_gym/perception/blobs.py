@@ -49,6 +49,6 @@ def remove_small_blobs(binary: np.ndarray, min_area: int, connectivity: int = 8)
     if min_area <= 1:
         return np.asarray(binary, dtype=np.uint8)
     n, labels, stats = components(binary, connectivity)
-    keep = stats[:, cv2.CC_STAT_AREA] >= min_area
-    keep[0] = False
-    return np.where(keep[labels], 255, 0).astype(np.uint8)
+    lut = np.where(stats[:, cv2.CC_STAT_AREA] >= min_area, 255, 0).astype(np.uint8)  # per label
+    lut[0] = 0
+    return lut[labels]
