@@ -23,6 +23,7 @@ from falter_gym.baselines.kernels import (
     band_window,
     map_frame_points,
     mark_band_rays,
+    mark_in_cone,
     mark_points_seen,
     nearest_free,
     rays_meet_known,
@@ -435,6 +436,17 @@ _RETREAT_TURNS_DEG = (0.0, 45.0, -45.0, 90.0, -90.0)
 """Directions tried for a trail extension (``retreat_into_seen``), from straight away from the waypoint [deg]."""
 
 
+def _norm(v: np.ndarray) -> float:
+    """``float(np.linalg.norm(v))`` of one vector, bit for bit (the same ``dot`` and square root, as
+    :func:`numpy.linalg.norm` computes it), without its per-call overhead (several calls a frame)."""
+    x = np.asarray(v)
+    if not np.issubdtype(x.dtype, np.inexact):
+        x = x.astype(float)
+    x = x.ravel()
+    sq = x.dot(x)
+    return math.sqrt(sq) if x.dtype == np.float64 else float(np.sqrt(sq))  # (float32 in float32)
+
+
 def _tilt(roll: float, pitch: float) -> np.ndarray:
     """Rotation ``Ry(pitch) Rx(roll)`` (3, 3) from the tilted body frame to the yaw frame; angles [rad]."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
@@ -620,7 +632,7 @@ class FalterExpert:
         turn_limit = math.radians(c.turn_in_place_deg)
         near = coarse < cam.max_depth - 1e-3
         points = self.map_rays[near] * coarse[near][:, None]  # (N, 3) obstacle points, camera frame [m]
-        wp_dist = float(np.linalg.norm(wp))
+        wp_dist = _norm(wp)
         if wp_dist > 1e-3 and abs(wp_bearing) < math.radians(cam.hfov_deg / 2.0):
             route_clear = self.tube_clearance(points, np.asarray(wp, float), wp_dist + c.route_tube_extra)
             memory.route_clear_frames = (
@@ -884,7 +896,7 @@ class FalterExpert:
         # Look further ahead than the route waypoint along its direction (while the goal is further), so
         # that obstacles are planned around early; fall back to the waypoint itself (route corners).
         ahead = wp_odom - p
-        dist = float(np.linalg.norm(ahead))
+        dist = _norm(ahead)
         targets = [wp_odom]
         if 1e-6 < dist < c.plan_ahead and goal_dist > c.plan_ahead:
             targets.insert(0, p + ahead / dist * c.plan_ahead if ahead_along is None else ahead_along)
@@ -947,7 +959,7 @@ class FalterExpert:
                         # The plan-ahead point extrapolates the waypoint's direction: where the route turns
                         # at the waypoint it may lie behind a wall, reached only the long way round.
                         alt = search(targets[-1], memory.margin)
-                        beyond = float(np.linalg.norm(target - targets[-1]))
+                        beyond = _norm(target - targets[-1])
                         if alt is not None and _takes_long_way(p, path_xy, alt, beyond + c.ahead_detour):
                             path_xy = alt
                     if path_xy is not None:
@@ -995,7 +1007,7 @@ class FalterExpert:
             memory.frozen = 0
         memory.side = self._detour_side(path_xy, p)
         steer_at = 1 if len(path_xy) > 1 else None  # the path vertex steered at (None: the waypoint)
-        if steer_at is not None and np.linalg.norm(path_xy[1] - p) < 0.3 and len(path_xy) > 2:
+        if steer_at is not None and _norm(path_xy[1] - p) < 0.3 and len(path_xy) > 2:
             steer_at = 2
         steer_odom = wp_odom if steer_at is None else path_xy[steer_at]
         d_xy = rotate_z(steer_odom - p, -memory.yaw)
@@ -1045,10 +1057,10 @@ class FalterExpert:
         speed = c.cruise * self._speed_factor(clear) * (0.4 + 0.6 * max(0.0, math.cos(bearing)))
         if abs(bearing) > math.radians(c.map_turn_first_deg):
             speed *= 0.2  # turn the camera toward the path before moving along it
-        speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, float(np.linalg.norm(d_xy)) * 1.5))
+        speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, _norm(d_xy) * 1.5))
         if abs(dz) > tolerance:  # height_slowdown: tolerance < |dz| <= stop_at here, slower the further off
             speed *= (stop_at - abs(dz)) / (stop_at - tolerance)
-        horiz = d_xy / max(float(np.linalg.norm(d_xy)), 1e-6)
+        horiz = d_xy / max(_norm(d_xy), 1e-6)
         up = c.vertical_gain * dz / cam.max_speed
         yaw = c.yaw_gain * bearing / cam.max_yaw_rate
         action = np.clip(np.array([speed * horiz[0], speed * horiz[1], up, yaw], dtype=np.float32), -1.0, 1.0)
@@ -1077,7 +1089,7 @@ class FalterExpert:
             return
         start = np.asarray(trail[0][:2], float) if trail else np.asarray(p, float)
         away = -rotate_z(np.asarray(wp[:2], float), memory.yaw)
-        norm = float(np.linalg.norm(away))
+        norm = _norm(away)
         if norm < 1e-6:
             return
         half = int(round(c.map_window / c.map_resolution))
@@ -1156,13 +1168,15 @@ class FalterExpert:
             return dict.fromkeys(others, False), {}
         # Only the first obstacle on the corridor counts (the next one may need another height): its
         # blocked cells up to the first gap along the corridor wider than the copter.
-        rr, cc = self._window_index(occ0.shape[0])
-        axis = (b - a) / max(float(np.linalg.norm(b - a)), 1e-6)
-        along = (rr - a[0]) * axis[0] + (cc - a[1]) * axis[1]  # [cells]
-        d = np.sort(along[blocked])
+        br, bc = np.nonzero(blocked)  # (the blocked cells only: the same values as over the whole window)
+        axis = (b - a) / max(_norm(b - a), 1e-6)
+        along = (br - a[0]) * axis[0] + (bc - a[1]) * axis[1]  # [cells]
+        d = np.sort(along)
         gap = np.flatnonzero(np.diff(d) > width)
         end = d[gap[0]] if len(gap) else d[-1]
-        first = blocked & (along <= end + width / 2.0)  # the first obstacle's cells
+        keep = along <= end + width / 2.0
+        first = np.zeros_like(blocked)  # the first obstacle's cells
+        first[br[keep], bc[keep]] = True
         out: dict[int, bool] = {}
         backs: dict[int, float] = {}
         near = float(d[0]) * c.map_resolution  # [m] to the obstacle's nearest cell
@@ -1204,7 +1218,7 @@ class FalterExpert:
         if len(path_xy) < 3:
             return 0
         line, leg = path_xy[-1] - p, path_xy[1] - p
-        cross = float(line[0] * leg[1] - line[1] * leg[0]) / max(float(np.linalg.norm(line)), 1e-6)
+        cross = float(line[0] * leg[1] - line[1] * leg[0]) / max(_norm(line), 1e-6)
         return 0 if abs(cross) < 0.15 else (1 if cross > 0 else -1)
 
     def _band_view(
@@ -1256,9 +1270,8 @@ class FalterExpert:
             flat = np.flatnonzero(ring)
             ring_index = self._ring_index[size] = (flat, bearing.reshape(-1)[flat])
         flat, bearing = ring_index
-        rel = np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi)
         cone = np.zeros(size * size, bool)
-        cone[flat] = rel < math.radians(self.camera.hfov_deg / 2.0)
+        mark_in_cone(cone, flat, bearing, yaw, math.radians(self.camera.hfov_deg / 2.0))
         return cone.reshape(size, size)
 
     def _cone_geometry(self, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -1315,7 +1328,8 @@ class FalterExpert:
             view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame, climb and c.climb_blind)
         occ, lo, hidden = view
         grid = frame.inflated(band, occ, radius, hidden)
-        start = tuple(int(v) for v in omap.to_cell(p) - lo)
+        row, col = omap.cell(p)
+        start = (row - int(lo[0]), col - int(lo[1]))
         origin: tuple[int, ...] | None = None
         if not squeeze and observed and hidden is not None:
             dist = self._cone_geometry(occ.shape[0])[3]
@@ -1350,8 +1364,9 @@ class FalterExpert:
         frame: _FrameCache,
     ) -> np.ndarray | None:
         """:meth:`_band_path` from a free ``start`` cell of the window ``grid`` (corner cell ``lo``)."""
-        wanted = omap.to_cell(wp_odom) - lo
-        key = (id(grid), tuple(int(v) for v in wanted), start)  # grids live as long as the frame
+        row, col = omap.cell(wp_odom)
+        wanted = (row - int(lo[0]), col - int(lo[1]))
+        key = (id(grid), wanted, start)  # grids live as long as the frame
         if key not in frame.goals:
             frame.goals[key] = self._window_goal(grid, wanted, start)
         goal_cell = frame.goals[key]
@@ -1403,17 +1418,18 @@ class FalterExpert:
         return found[0] + r0, found[1] + c0
 
     @staticmethod
-    def _window_goal(grid: np.ndarray, goal: np.ndarray, start: tuple[int, int]) -> tuple[int, int] | None:
+    def _window_goal(grid: np.ndarray, goal: tuple[int, int] | np.ndarray, start: tuple[int, int]) -> tuple[int, int] | None:
         """The goal cell clipped into the window, or the free cell nearest to it."""
         n = grid.shape[0]
-        g = np.asarray(goal, float)
-        s = np.asarray(start, float)
-        if not ((g >= 0).all() and (g < n).all()):
+        g = [float(goal[0]), float(goal[1])]  # (Python floats: the same arithmetic as numpy's, per element)
+        s = [float(start[0]), float(start[1])]
+        if not all(0 <= v < n for v in g):
             # Walk back along the segment until inside the window.
-            d = g - s
+            d = [g[0] - s[0], g[1] - s[1]]
             t = min(((n - 1 - s[i]) / d[i]) if d[i] > 0 else ((-s[i]) / d[i]) if d[i] < 0 else 1.0 for i in range(2))
-            g = s + max(0.0, min(1.0, t)) * d
-        gi = tuple(int(v) for v in np.clip(np.rint(g), 0, n - 1))
+            t = max(0.0, min(1.0, t))
+            g = [s[0] + t * d[0], s[1] + t * d[1]]
+        gi = (min(max(round(g[0]), 0), n - 1), min(max(round(g[1]), 0), n - 1))  # round: half to even, as np.rint
         if not grid[gi]:
             return gi
         return nearest_free(grid, gi)
@@ -1433,12 +1449,12 @@ class FalterExpert:
     ) -> float:
         """:meth:`tube_clearance` of ``points - start`` (compiled: one pass, no copies)."""
         d = np.asarray(direction, float)
-        n = float(np.linalg.norm(d))
+        n = _norm(d)
         if n < 1e-9 or len(points) == 0:
             return length
         u = d / n
         horiz = np.array([-u[1], u[0], 0.0])
-        hn = float(np.linalg.norm(horiz))
+        hn = _norm(horiz)
         horiz = horiz / hn if hn > 1e-9 else np.array([0.0, 1.0, 0.0])
         (u0, u1, u2), (h0, h1, h2) = u.tolist(), horiz.tolist()
         vert = np.array([u1 * h2 - u2 * h1, u2 * h0 - u0 * h2, u0 * h1 - u1 * h0])  # u x horiz, as np.cross
@@ -1459,7 +1475,7 @@ class FalterExpert:
         start, travelled = np.zeros(3), 0.0
         for v in np.asarray(vertices, float):
             seg = v - start
-            n = float(np.linalg.norm(seg))
+            n = _norm(seg)
             if n < 1e-9:
                 continue
             run = min(n, length - travelled)
@@ -1494,7 +1510,7 @@ class FalterExpert:
         d = np.asarray(direction, float)
         horiz = math.hypot(d[0], d[1])
         bearing = math.atan2(d[1], d[0]) if horiz > 1e-6 else 0.0
-        norm = max(float(np.linalg.norm(d)), 1e-6)
+        norm = max(_norm(d), 1e-6)
         fwd = speed * max(0.0, math.cos(bearing)) * horiz / norm
         left = speed * c.lateral_fraction * math.sin(bearing) * horiz / norm
         # Vertical: the path's climb, plus a pull back inside [min_height, max_height].
@@ -1563,7 +1579,7 @@ class FalterExpert:
         tx, ty, th = trail[k]
         th = th if hold is None else hold
         d = np.array([tx - p[0], ty - p[1]])
-        dist = float(np.linalg.norm(d))
+        dist = _norm(d)
         d_yaw = rotate_z(d, -memory.yaw) / max(dist, 1e-6)
         speed = c.backtrack_speed * min(1.0, max(0.5, dist / _RETREAT_LOOKAHEAD))
         up = c.vertical_gain * (th - height) / cam.max_speed

@@ -399,6 +399,27 @@ def map_frame_points(
 
 
 @_jit
+def _nb_in_cone(out, flat, bearing, yaw, limit):  # type: ignore[no-untyped-def]
+    two_pi = 2.0 * np.pi
+    for i in range(flat.shape[0]):
+        out[flat[i]] = abs((bearing[i] - yaw + np.pi) % two_pi - np.pi) < limit
+
+
+def in_cone_reference(bearing: np.ndarray, yaw: float, limit: float) -> np.ndarray:
+    """Whether each ``bearing`` [rad] lies within ``limit`` [rad] of ``yaw`` [rad] (wrapped to [-pi, pi))."""
+    return np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi) < limit
+
+
+def mark_in_cone(out: np.ndarray, flat: np.ndarray, bearing: np.ndarray, yaw: float, limit: float) -> None:
+    """``out[flat] = in_cone_reference(bearing, yaw, limit)`` in one compiled loop, bit for bit (numba's
+    float ``%`` is Python's, which is numpy's ``remainder``: fmod, then the divisor's sign)."""
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        out[flat] = in_cone_reference(bearing, yaw, limit)
+        return
+    _nb_in_cone(out, flat, np.ascontiguousarray(bearing, dtype=float), float(yaw), float(limit))
+
+
+@_jit
 def _nb_mark_points(seen, band, ox, oy, offsets, resolution):  # type: ignore[no-untyped-def]
     n = seen.shape[1]
     half = n // 2

@@ -72,6 +72,11 @@ class ObstacleMap:
             return np.array((math.floor(a[1] / res) + half, math.floor(a[0] / res) + half), np.int64)
         return np.floor(a[..., ::-1] / self.resolution).astype(np.int64) + half
 
+    def cell(self, xy: np.ndarray) -> tuple[int, int]:
+        """:meth:`to_cell` of one odometry point ``(2,)`` [m] as Python ints ``(row, col)`` (the same floor)."""
+        half, res = self.size // 2, self.resolution
+        return math.floor(float(xy[1]) / res) + half, math.floor(float(xy[0]) / res) + half
+
     def to_xy(self, rc: np.ndarray) -> np.ndarray:
         """``(..., 2)`` cells -> ``(..., 2)`` odometry points [m] at cell centres."""
         half = self.size // 2
