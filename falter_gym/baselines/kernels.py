@@ -402,7 +402,19 @@ def map_frame_points(
 def _nb_in_cone(out, flat, bearing, yaw, limit):  # type: ignore[no-untyped-def]
     two_pi = 2.0 * np.pi
     for i in range(flat.shape[0]):
-        out[flat[i]] = abs((bearing[i] - yaw + np.pi) % two_pi - np.pi) < limit
+        x = bearing[i] - yaw + np.pi
+        # x % two_pi without the fmod call where one period's shift gives it exactly: fmod is exact, and
+        # on [two_pi, 2 two_pi) it is x - two_pi, which is exact too (Sterbenz); on [-two_pi, 0) it is x,
+        # to which the sign rule adds two_pi (one rounding, the same addition numpy makes).
+        if 0.0 <= x < two_pi:
+            r = x
+        elif two_pi <= x < 2.0 * two_pi:
+            r = x - two_pi
+        elif -two_pi <= x < 0.0:
+            r = x + two_pi
+        else:
+            r = x % two_pi
+        out[flat[i]] = abs(r - np.pi) < limit
 
 
 def in_cone_reference(bearing: np.ndarray, yaw: float, limit: float) -> np.ndarray:
@@ -411,8 +423,9 @@ def in_cone_reference(bearing: np.ndarray, yaw: float, limit: float) -> np.ndarr
 
 
 def mark_in_cone(out: np.ndarray, flat: np.ndarray, bearing: np.ndarray, yaw: float, limit: float) -> None:
-    """``out[flat] = in_cone_reference(bearing, yaw, limit)`` in one compiled loop, bit for bit (numba's
-    float ``%`` is Python's, which is numpy's ``remainder``: fmod, then the divisor's sign)."""
+    """``out[flat] = in_cone_reference(bearing, yaw, limit)`` in one compiled loop, bit for bit: numba's
+    float ``%`` is Python's, which is numpy's ``remainder`` (fmod, then the divisor's sign), and within a
+    period of the range it is computed without fmod, exactly as fmod gives it."""
     if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
         out[flat] = in_cone_reference(bearing, yaw, limit)
         return
