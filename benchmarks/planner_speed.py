@@ -1,13 +1,16 @@
 """Planner speed: one FALTER expert frame (depth -> action), per preset and resolution, on one core.
 
-Frames are recorded from held-out Rooms-v0 episodes flown by the expert itself; every frame is then
-re-planned from a fresh copy of the expert's memory at that frame, so each preset times the same work.
+"in flight": every frame the expert plans while it flies whole held-out Rooms-v0 episodes (seeds 10^6 +
+0..N-1, each preset its own flights), its memory carried from frame to frame as in use; the env renders
+and steps between frames, as the camera and the controller would. "replay": frames recorded from the
+default expert's flights, each re-planned from a fresh copy of the expert's memory at that frame, so
+every preset times the same work (the copy's arrays are not in the cache, which the flights' are).
 Printed beside the spiral search with a naive per-pixel rectangle check, measured in the same run, and
 beside the same expert with the numpy references of its compiled loops (``baselines.kernels``) swapped in,
 timed frame by frame alternately with the compiled one (a ratio that a busy host's slow phases, which shift
 a single run's median by up to 30 %, hardly move).
 
-    python benchmarks/planner_speed.py [--frames 300] [--core 0] [--repeats 1]
+    python benchmarks/planner_speed.py [--episodes 3] [--frames 300] [--core 0] [--repeats 1]
 """
 
 from __future__ import annotations
@@ -18,18 +21,14 @@ import copy
 import os
 import statistics
 import time
-from collections.abc import Iterator
-from unittest import mock
 
 import gymnasium as gym
 import numpy as np
 
 import falter_gym  # noqa: F401
-import falter_gym.baselines.expert as expert_module
 from falter_gym.baselines import FalterExpert, kernels
 from falter_gym.baselines.expert import ExpertMemory
 from falter_gym.planning import binary_depth, find_safe_area, naive_find_safe_area
-from falter_gym.planning.obstacle_map import ObstacleMap
 from falter_gym.planning.safe_area import scaled_rect_wh
 
 
@@ -52,6 +51,25 @@ def record(width: int, height: int, n_frames: int) -> list[tuple[dict, ExpertMem
     return out
 
 
+def time_flights(preset: str, width: int, height: int, episodes: int) -> list[float]:
+    """Seconds per frame of the ``preset`` expert's ``plan`` over ``episodes`` whole held-out episodes that
+    it flies itself (its known floor maps from its own env, as ``predict`` has them)."""
+    env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
+    expert = FalterExpert.from_env(env, preset)
+    times = []
+    for seed in range(1_000_000, 1_000_000 + episodes):
+        obs, _ = env.reset(seed=seed)
+        memory, done = expert.new_memory(0), False
+        while not done:
+            t0 = time.perf_counter()
+            result = expert.plan(obs["depth"], obs["state"], memory)
+            times.append(time.perf_counter() - t0)
+            obs, _, terminated, truncated, _ = env.step(result.action)
+            done = terminated or truncated
+    env.close()
+    return times
+
+
 def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], repeats: int = 1) -> list[float]:
     """Seconds per frame: the least of ``repeats`` timings of each frame (each from a fresh copy of its
     memory), so that a busy host's stalls do not count (repeats = 1: one timing)."""
@@ -67,22 +85,6 @@ def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], r
     return times
 
 
-@contextlib.contextmanager
-def numpy_references() -> Iterator[None]:
-    """The expert with the numpy reference of each of its compiled loops (the same results, tested in
-    ``tests/test_expert_kernels.py``)."""
-    with mock.patch.multiple(
-        expert_module,
-        band_window=ObstacleMap.window,
-        nearest_free=kernels.nearest_free_reference,
-        tube_first_hit=kernels.tube_first_hit_reference,
-        mark_band_rays=kernels.mark_band_rays_reference,
-        map_frame_points=kernels.map_frame_points_reference,
-        rays_meet_known=kernels.rays_meet_known_reference,
-    ):
-        yield
-
-
 def compiled_vs_references(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], repeats: int) -> float:
     """Median over frames of (time with the numpy references) / (time compiled), each the least of
     ``repeats`` timings, the two timed one after the other, frame by frame, in alternating order."""
@@ -91,7 +93,7 @@ def compiled_vs_references(expert: FalterExpert, frames: list[tuple[dict, Expert
         compiled = reference = float("inf")
         for r in range(max(repeats, 1)):
             for use_reference in (True, False) if (i + r) % 2 else (False, True):
-                with numpy_references() if use_reference else contextlib.nullcontext():
+                with kernels.numpy_references() if use_reference else contextlib.nullcontext():
                     t = time_frames(expert, [frame])[0]
                 if use_reference:
                     reference = min(reference, t)
@@ -108,7 +110,8 @@ def summary(times: list[float]) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=300)
+    parser.add_argument("--episodes", type=int, default=3, help="held-out episodes flown per preset at 64x48")
+    parser.add_argument("--frames", type=int, default=300, help="replayed frames at 64x48")
     parser.add_argument("--core", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=1, help="time each frame this often, keep the least")
     args = parser.parse_args()
@@ -119,12 +122,21 @@ def main() -> None:
         n = args.frames if width == 64 else max(20, args.frames // 10)
         frames = record(width, height, n)
         env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
-        print(f"\n{width}x{height}, {len(frames)} frames from held-out Rooms-v0 episodes")
+        print(f"\n{width}x{height}; replay: {len(frames)} frames recorded from held-out Rooms-v0 episodes")
+        episodes = args.episodes if width == 64 else max(1, args.episodes // 3)
         for preset in ("default", "thesis"):
             expert = FalterExpert.from_env(env, preset)
+            times = time_flights(preset, width, height, episodes)
+            med = statistics.median(times) * 1e3
+            print(
+                f"  expert[{preset:7s}] in flight {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms "
+                f"budget; {len(times)} frames, {episodes} episodes)"
+            )
             times = time_frames(expert, frames, args.repeats)
             med = statistics.median(times) * 1e3
-            print(f"  expert[{preset:7s}] {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)")
+            print(
+                f"  expert[{preset:7s}] replay    {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)"
+            )
             if preset == "default":
                 ratio = compiled_vs_references(expert, frames, args.repeats)
                 print(f"  expert[{preset:7s}] with the numpy references of its compiled loops: {ratio:.2f}x the time")

@@ -1,9 +1,20 @@
 """The expert's compiled loops equal their numpy references (falter_gym.baselines.kernels)."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
-from falter_gym.baselines.kernels import mark_band_rays, mark_band_rays_reference
+import falter_gym  # noqa: F401
+from falter_gym.baselines import FalterExpert
+from falter_gym.baselines.expert import _norm
+from falter_gym.baselines.kernels import (
+    in_cone_reference,
+    mark_band_rays,
+    mark_band_rays_reference,
+    mark_in_cone,
+    mark_points_seen,
+    numpy_references,
+)
 from falter_gym.planning.obstacle_map import ObstacleMap
 
 
@@ -47,7 +58,86 @@ def test_one_point_to_cell_equals_the_batch_conversion() -> None:
     pts[:500] = np.round(pts[:500], 1)  # on cell edges (as far as 0.1 is representable)
     pts[500:600] = -pts[:100]
     assert np.array_equal(omap.to_cell(pts), np.stack([omap.to_cell(q) for q in pts]))
+    assert np.array_equal(omap.to_cell(pts), np.array([omap.cell(q) for q in pts]))  # (Python ints)
     assert omap.to_cell(np.array([0.0, -0.05])).tolist() == [319, 320]
+    assert omap.cell(np.array([0.0, -0.05])) == (319, 320)
+
+
+def test_compiled_disc_marking_equals_the_map_marking() -> None:
+    """kernels.mark_points_seen marks the cells of ObstacleMap.mark_seen, points off the map left out."""
+    rng = np.random.default_rng(4)
+    for band in (0, 2):
+        fast, slow = (
+            ObstacleMap.empty(6.4, 0.1, (0.7, 1.5, 2.3), 0.25),
+            ObstacleMap.empty(6.4, 0.1, (0.7, 1.5, 2.3), 0.25),
+        )
+        for _ in range(50):
+            origin = rng.uniform(-3.5, 3.5, 2)  # (near and over the map's edges at +-3.2 m)
+            offsets = np.round(rng.uniform(-0.5, 0.5, (64, 2)), int(rng.integers(1, 4)))
+            mark_points_seen(fast, origin, offsets, band)
+            slow.mark_seen(origin + offsets, band)
+        assert slow.seen[band].sum() > 100 and not np.delete(slow.seen, band, axis=0).any()
+        np.testing.assert_array_equal(fast.seen, slow.seen)
+
+
+def test_compiled_view_cone_equals_the_reference_at_its_edges() -> None:
+    """kernels.mark_in_cone (the bearing wrapped without fmod where that is exact) gives the numpy test's
+    cells, for bearings on the cone's edges and on the wrap's period edges, and for yaws far beyond pi."""
+    rng = np.random.default_rng(5)
+    two_pi = 2.0 * np.pi
+    for trial in range(60):
+        yaw = float(rng.uniform(-30.0, 30.0)) if trial % 2 else float(rng.uniform(-np.pi, np.pi))
+        edges = yaw + np.array([0.497, -0.497]) + rng.normal(0.0, 1e-12, (100, 2))
+        period = np.array([-2, -1, 0, 1, 2])[:, None] * two_pi + yaw - np.pi + np.array([0.0, 1e-15, -1e-15])
+        bearing = np.concatenate([
+            rng.uniform(-np.pi, np.pi, 2000),
+            edges.ravel(), np.nextafter(edges.ravel(), 10.0), np.nextafter(edges.ravel(), -10.0),
+            period.ravel(),
+        ])  # fmt: skip
+        for limit in (0.497, np.pi - 1e-9):
+            out = np.zeros(len(bearing) + 3, bool)
+            flat = np.arange(len(bearing)) + 3
+            mark_in_cone(out, flat, bearing, yaw, limit)
+            assert not out[:3].any()
+            np.testing.assert_array_equal(out[3:], in_cone_reference(bearing, yaw, limit))
+    # hand-computed: yaw 0, a 0.5 rad half angle
+    out = np.zeros(4, bool)
+    mark_in_cone(out, np.arange(4), np.array([0.0, 0.49, 0.51, np.pi]), 0.0, 0.5)
+    assert out.tolist() == [True, True, False, False]
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32, np.int64])
+def test_the_expert_norm_is_numpys_bit_for_bit(dtype: type) -> None:
+    rng = np.random.default_rng(6)
+    for n in (2, 3):
+        for v in (rng.normal(size=(3000, n)) * 10.0).astype(dtype):
+            assert _norm(v) == float(np.linalg.norm(v))
+
+
+def test_the_expert_flies_the_same_actions_with_the_numpy_references() -> None:
+    """The compiled loops change the expert's speed, not its flight: one validation episode flown twice,
+    the second with every compiled loop's numpy reference (kernels.numpy_references), gives the same
+    actions, bit for bit."""
+    env = gym.make("falter_gym/Rooms-v0")
+    expert = FalterExpert.from_env(env)
+
+    def fly(steps: int = 250) -> np.ndarray:
+        obs, _ = env.reset(seed=1_500_000)
+        memory, actions = expert.new_memory(0), []
+        for _ in range(steps):
+            action = expert.plan(obs["depth"], obs["state"], memory).action
+            actions.append(action)
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                break
+        return np.array(actions)
+
+    compiled = fly()
+    with numpy_references():
+        reference = fly()
+    env.close()
+    assert len(compiled) > 100
+    np.testing.assert_array_equal(compiled, reference)
 
 
 @pytest.mark.parametrize("skip_near", [0.900001, None])

@@ -1418,7 +1418,9 @@ class FalterExpert:
         return found[0] + r0, found[1] + c0
 
     @staticmethod
-    def _window_goal(grid: np.ndarray, goal: tuple[int, int] | np.ndarray, start: tuple[int, int]) -> tuple[int, int] | None:
+    def _window_goal(
+        grid: np.ndarray, goal: tuple[int, int] | np.ndarray, start: tuple[int, int]
+    ) -> tuple[int, int] | None:
         """The goal cell clipped into the window, or the free cell nearest to it."""
         n = grid.shape[0]
         g = [float(goal[0]), float(goal[1])]  # (Python floats: the same arithmetic as numpy's, per element)

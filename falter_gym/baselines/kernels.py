@@ -14,7 +14,9 @@ the same floating-point operations in the same order, so both mark *identical* c
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -422,6 +424,11 @@ def in_cone_reference(bearing: np.ndarray, yaw: float, limit: float) -> np.ndarr
     return np.abs((bearing - yaw + np.pi) % (2 * np.pi) - np.pi) < limit
 
 
+def mark_in_cone_reference(out: np.ndarray, flat: np.ndarray, bearing: np.ndarray, yaw: float, limit: float) -> None:
+    """``out[flat] = in_cone_reference(bearing, yaw, limit)``."""
+    out[flat] = in_cone_reference(bearing, yaw, limit)
+
+
 def mark_in_cone(out: np.ndarray, flat: np.ndarray, bearing: np.ndarray, yaw: float, limit: float) -> None:
     """``out[flat] = in_cone_reference(bearing, yaw, limit)`` in one compiled loop, bit for bit: numba's
     float ``%`` is Python's, which is numpy's ``remainder`` (fmod, then the divisor's sign), and within a
@@ -441,6 +448,11 @@ def _nb_mark_points(seen, band, ox, oy, offsets, resolution):  # type: ignore[no
         col = int(np.floor((ox + offsets[i, 0]) / resolution)) + half
         if 0 <= row < n and 0 <= col < n:
             seen[band, row, col] = True
+
+
+def mark_points_seen_reference(omap: ObstacleMap, origin: np.ndarray, offsets: np.ndarray, band: int) -> None:
+    """:meth:`ObstacleMap.mark_seen` of the points ``origin + offsets`` [m] in ``band``."""
+    omap.mark_seen(np.asarray(origin, float) + offsets, band)
 
 
 def mark_points_seen(omap: ObstacleMap, origin: np.ndarray, offsets: np.ndarray, band: int) -> None:
@@ -592,3 +604,30 @@ def tube_first_hit_reference(
     v = (lat[:, 0] * vert[0] + lat[:, 1] * vert[1] + lat[:, 2] * vert[2]) / rh
     hits = along[(h * h + v * v < 1.0) & (along > 0.0) & (along < length)]
     return float(hits.min()) if len(hits) else float(length)
+
+
+@contextlib.contextmanager
+def numpy_references() -> Iterator[None]:
+    """Within this context the expert (:mod:`falter_gym.baselines.expert`) runs the numpy reference of each
+    of its compiled loops instead: the same cells and actions (``tests/test_expert_kernels.py``), at about
+    twice the time (``benchmarks/planner_speed.py``)."""
+    from falter_gym.baselines import expert  # (imports this module)
+
+    swaps = {
+        "band_window": ObstacleMap.window,
+        "nearest_free": nearest_free_reference,
+        "tube_first_hit": tube_first_hit_reference,
+        "mark_band_rays": mark_band_rays_reference,
+        "map_frame_points": map_frame_points_reference,
+        "rays_meet_known": rays_meet_known_reference,
+        "mark_points_seen": mark_points_seen_reference,
+        "mark_in_cone": mark_in_cone_reference,
+    }
+    saved = {name: getattr(expert, name) for name in swaps}
+    try:
+        for name, reference in swaps.items():
+            setattr(expert, name, reference)
+        yield
+    finally:
+        for name, compiled in saved.items():
+            setattr(expert, name, compiled)
