@@ -1156,7 +1156,9 @@ class FalterExpert:
         others = range(1, len(c.band_centres))
         occ0, lo = frame.window(omap, 0, p, half, c.map_min_hits)
         a = omap.to_cell(p) - lo
-        b = np.clip(omap.to_cell(target) - lo, 0, occ0.shape[0] - 1)
+        top = occ0.shape[0] - 1
+        row, col = omap.cell(target)
+        b = np.array((min(max(row - int(lo[0]), 0), top), min(max(col - int(lo[1]), 0), top)))  # (clipped)
         corridor = np.zeros(occ0.shape, np.uint8)
         width = max(1, int(round(cam.copter_width / c.map_resolution)))
         cv2.line(corridor, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 1, thickness=width)
