@@ -2,7 +2,9 @@
 
 "in flight": every frame the expert plans while it flies whole held-out Rooms-v0 episodes (seeds 10^6 +
 0..N-1, each preset its own flights), its memory carried from frame to frame as in use; the env renders
-and steps between frames, as the camera and the controller would. "replay": frames recorded from the
+and steps between frames (in one process: the simulation's memory traffic evicts the planner's map from
+the cache). "alone": the same flights' frames re-planned in order from a fresh memory, nothing between
+them, as a planner process on its own core would run them. "replay": frames recorded from the
 default expert's flights, each re-planned from a fresh copy of the expert's memory at that frame, so
 every preset times the same work (the copy's arrays are not in the cache, which the flights' are).
 Printed beside the spiral search with a naive per-pixel rectangle check, measured in the same run, and
@@ -70,6 +72,32 @@ def time_flights(preset: str, width: int, height: int, episodes: int) -> list[fl
     return times
 
 
+def time_alone(preset: str, width: int, height: int, episodes: int) -> list[float]:
+    """Seconds per frame of the ``preset`` expert re-planning the observations of its own flights (recorded
+    first, the env stepping then), from a fresh memory and in order: the same frames and memory as in
+    flight (the expert is deterministic; asserted on the actions), with nothing else between frames, as a
+    planner on its own core would run."""
+    env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
+    expert = FalterExpert.from_env(env, preset)
+    times = []
+    for seed in range(1_000_000, 1_000_000 + episodes):
+        obs, _ = env.reset(seed=seed)
+        memory, done, flown = expert.new_memory(0), False, []
+        while not done:
+            result = expert.plan(obs["depth"], obs["state"], memory)
+            flown.append(({k: v.copy() for k, v in obs.items()}, result.action))
+            obs, _, terminated, truncated, _ = env.step(result.action)
+            done = terminated or truncated
+        memory = expert.new_memory(0)  # (the episode's world, and so its known floor map, is still the env's)
+        for frame, action in flown:
+            t0 = time.perf_counter()
+            result = expert.plan(frame["depth"], frame["state"], memory)
+            times.append(time.perf_counter() - t0)
+            assert np.array_equal(result.action, action), "the expert re-planned its flight differently"
+    env.close()
+    return times
+
+
 def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], repeats: int = 1) -> list[float]:
     """Seconds per frame: the least of ``repeats`` timings of each frame (each from a fresh copy of its
     memory), so that a busy host's stalls do not count (repeats = 1: one timing)."""
@@ -131,6 +159,11 @@ def main() -> None:
             print(
                 f"  expert[{preset:7s}] in flight {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms "
                 f"budget; {len(times)} frames, {episodes} episodes)"
+            )
+            times = time_alone(preset, width, height, episodes)
+            med = statistics.median(times) * 1e3
+            print(
+                f"  expert[{preset:7s}] alone     {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)"
             )
             times = time_frames(expert, frames, args.repeats)
             med = statistics.median(times) * 1e3
