@@ -28,3 +28,19 @@ def test_custom_far_range() -> None:
 
 def test_clamp_depth() -> None:
     np.testing.assert_allclose(clamp_depth(np.array([0.1, 1.0, 9.0, np.nan])), [0.9, 1.0, 3.0, 0.9])
+
+
+def test_binary_depth_equals_clamping_then_thresholding_everywhere() -> None:
+    """binary_depth's definition (ch. 4.3.6: clamp to the working range, then obstacle = nearer than the
+    far end minus the tolerance), computed literally, on random depths in both float widths with NaN,
+    infinities, the clamp's ends and the threshold's neighbours, for several ranges."""
+    rng = np.random.default_rng(0)
+    for dtype in (np.float32, np.float64):
+        d = rng.uniform(0.0, 4.0, 20000).astype(dtype)
+        d[:100], d[100:200], d[200:300] = np.nan, np.inf, -np.inf
+        d[300:400], d[400:500] = 0.9, 3.0
+        d[500:600] = 3.0 - 1e-4
+        d[600:700] = np.nextafter(3.0 - 1e-4, 0.0)
+        for far, near, eps in ((3.0, 0.9, 1e-4), (2.4, 0.9, 1e-4), (3.0, 0.9, 0.0), (1.0, 0.9, 0.2)):
+            literal = np.where(clamp_depth(d, near, far) < far - eps, 255, 0).astype(np.uint8)
+            np.testing.assert_array_equal(binary_depth(d, far, near_m=near, eps_m=eps), literal)

@@ -58,5 +58,10 @@ def binary_depth(
     Returns:
         ``uint8`` array of the input's shape with values in {0, 255}.
     """
+    threshold = far_m - eps_m
+    if near_m < threshold:  # then clamping changes no pixel's side: only "not at or beyond the threshold"
+        # is tested, in float64 as after clamping (NaN: not at or beyond it, an obstacle)
+        far = np.asarray(depth_m, dtype=float) >= threshold
+        return np.where(far, 0, 255).astype(np.uint8)
     clamped = clamp_depth(depth_m, near_m, far_m)
-    return np.where(clamped < far_m - eps_m, 255, 0).astype(np.uint8)
+    return np.where(clamped < threshold, 255, 0).astype(np.uint8)
