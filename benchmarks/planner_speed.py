@@ -13,6 +13,7 @@ timed frame by frame alternately with the compiled one (a ratio that a busy host
 a single run's median by up to 30 %, hardly move).
 
     python benchmarks/planner_speed.py [--episodes 3] [--frames 300] [--core 0] [--repeats 1]
+    python benchmarks/planner_speed.py --stages [--episodes 5]   # where the default frame's time goes
 """
 
 from __future__ import annotations
@@ -20,16 +21,19 @@ from __future__ import annotations
 import argparse
 import contextlib
 import copy
+import functools
 import os
 import statistics
 import time
+from collections.abc import Iterator
 
 import gymnasium as gym
 import numpy as np
 
 import falter_gym  # noqa: F401
+import falter_gym.baselines.expert as expert_module
 from falter_gym.baselines import FalterExpert, kernels
-from falter_gym.baselines.expert import ExpertMemory
+from falter_gym.baselines.expert import ExpertMemory, _FrameCache
 from falter_gym.planning import binary_depth, find_safe_area, naive_find_safe_area
 from falter_gym.planning.safe_area import scaled_rect_wh
 
@@ -51,6 +55,66 @@ def record(width: int, height: int, n_frames: int) -> list[tuple[dict, ExpertMem
             done = terminated or truncated
     env.close()
     return out
+
+
+#: Stages of the mapping planner's frame timed by ``--stages``: (owner, attribute, indent), each nested in
+#: the stage above it with a smaller indent (``window``: every band window of the frame, wherever read).
+STAGES = (
+    (FalterExpert, "plan", 0),
+    (FalterExpert, "_update_memory", 1),
+    (expert_module, "binary_depth", 2),
+    (expert_module, "remove_small_blobs", 2),
+    (FalterExpert, "_map_points", 2),
+    (expert_module, "map_frame_points", 3),
+    (expert_module, "rays_meet_known", 3),
+    (FalterExpert, "_mark_seen", 2),
+    (expert_module, "mark_band_rays", 3),
+    (FalterExpert, "_other_bands_clear", 1),
+    (FalterExpert, "_band_path", 1),
+    (FalterExpert, "_band_view", 2),
+    (_FrameCache, "inflated", 2),
+    (FalterExpert, "_band_path_from", 2),
+    (FalterExpert, "path_clearance", 1),
+    (_FrameCache, "window", 1),
+)
+
+
+@contextlib.contextmanager
+def stage_timers(totals: dict[str, float]) -> Iterator[None]:
+    """Within this context each of :data:`STAGES` adds its seconds to ``totals[name]`` (a timer around
+    every call: about a microsecond each, so the stages' sum exceeds a plain frame's time a little)."""
+    saved = []
+    for owner, name, _ in STAGES:
+        original = owner.__dict__[name] if isinstance(owner, type) else getattr(owner, name)
+        function = original.__func__ if isinstance(original, staticmethod) else original
+
+        def timed(*args: object, _f: object = function, _name: str = name, **kwargs: object) -> object:
+            t0 = time.perf_counter()
+            try:
+                return _f(*args, **kwargs)  # type: ignore[operator]
+            finally:
+                totals[_name] = totals.get(_name, 0.0) + time.perf_counter() - t0
+
+        functools.update_wrapper(timed, function)
+        setattr(owner, name, staticmethod(timed) if isinstance(original, staticmethod) else timed)
+        saved.append((owner, name, original))
+    try:
+        yield
+    finally:
+        for owner, name, original in saved:
+            setattr(owner, name, original)
+
+
+def print_stages(width: int, height: int, episodes: int) -> None:
+    """Milliseconds per frame and share of the frame of each of :data:`STAGES`, in flight (the default preset)."""
+    totals: dict[str, float] = {}
+    with stage_timers(totals):
+        frames = len(time_flights("default", width, height, episodes))
+    whole = totals["plan"]
+    print(f"expert[default] at {width}x{height} in flight, {frames} frames of {episodes} episodes: ms per frame, share")
+    for _, name, indent in STAGES:
+        ms = totals.get(name, 0.0) / frames * 1e3
+        print(f"  {'  ' * indent}{name:{24 - 2 * indent}s} {ms:7.3f}  {100 * totals.get(name, 0.0) / whole:5.1f} %")
 
 
 def time_flights(preset: str, width: int, height: int, episodes: int) -> list[float]:
@@ -142,9 +206,13 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=300, help="replayed frames at 64x48")
     parser.add_argument("--core", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=1, help="time each frame this often, keep the least")
+    parser.add_argument("--stages", action="store_true", help="only the default frame's stages, in flight at 64x48")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.core})
+    if args.stages:
+        print_stages(64, 48, args.episodes)
+        return
     budget_ms = 1000.0 / 15.0
     for width, height in ((64, 48), (640, 480)):
         n = args.frames if width == 64 else max(20, args.frames // 10)

@@ -434,7 +434,7 @@ def mark_in_cone(out: np.ndarray, flat: np.ndarray, bearing: np.ndarray, yaw: fl
     float ``%`` is Python's, which is numpy's ``remainder`` (fmod, then the divisor's sign), and within a
     period of the range it is computed without fmod, exactly as fmod gives it."""
     if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
-        out[flat] = in_cone_reference(bearing, yaw, limit)
+        mark_in_cone_reference(out, flat, bearing, yaw, limit)
         return
     _nb_in_cone(out, flat, np.ascontiguousarray(bearing, dtype=float), float(yaw), float(limit))
 
@@ -460,7 +460,7 @@ def mark_points_seen(omap: ObstacleMap, origin: np.ndarray, offsets: np.ndarray,
     off-map points left out): the cells of the ``(N, 2)`` points ``origin + offsets`` [m] observed in
     ``band``, in one compiled loop (the expert's own disc, every frame)."""
     if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
-        omap.mark_seen(np.asarray(origin, float) + offsets, band)
+        mark_points_seen_reference(omap, origin, offsets, band)
         return
     assert omap.seen is not None
     _nb_mark_points(
