@@ -143,8 +143,12 @@ def test_result_is_chebyshev_nearest_free_centre() -> None:
         assert max(abs(area.centre[0] - start[0]), abs(area.centre[1] - start[1])) == nearest
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["walk", "rings"])
 @pytest.mark.parametrize("step", [1, 2, 3])
-def test_integral_and_naive_scans_agree_on_random_images(step: int) -> None:
+def test_integral_and_naive_scans_agree_on_random_images(
+    monkeypatch: pytest.MonkeyPatch, step: int, compiled: bool
+) -> None:
+    monkeypatch.setattr(safe_area, "HAVE_NUMBA", compiled and safe_area.HAVE_NUMBA)
     rng = np.random.default_rng(step)
     for _ in range(40):
         shape = (int(rng.integers(8, 40)), int(rng.integers(8, 50)))
@@ -160,13 +164,17 @@ def test_integral_and_naive_scans_agree_on_random_images(step: int) -> None:
             assert not binary[y0 : y0 + h, x0 : x0 + w].any()
 
 
-@pytest.mark.parametrize("ring_max", [1, 50])
+@pytest.mark.parametrize("compiled", [True, False], ids=["walk", "rings"])
+@pytest.mark.parametrize("near_max", [1, 50])
 @pytest.mark.parametrize("step", [1, 2, 3])
 def test_whole_image_search_agrees_with_the_naive_scan(
-    monkeypatch: pytest.MonkeyPatch, step: int, ring_max: int
+    monkeypatch: pytest.MonkeyPatch, step: int, near_max: int, compiled: bool
 ) -> None:
-    """Past the first rings the scan switches to the closed-form search; both must give the walk's result."""
-    monkeypatch.setattr(safe_area, "_RING_SEARCH_MAX", ring_max)
+    """Past the first spiral points (walked by the compiled loop, or without numba tested ring by ring) the
+    scan switches to the closed-form search; each must give the naive walk's result."""
+    monkeypatch.setattr(safe_area, "HAVE_NUMBA", compiled and safe_area.HAVE_NUMBA)
+    monkeypatch.setattr(safe_area, "_WALK_MAX", near_max)
+    monkeypatch.setattr(safe_area, "_RING_SEARCH_MAX", near_max)
     rng = np.random.default_rng(10 + step)
     for _ in range(40):
         shape = (int(rng.integers(8, 60)), int(rng.integers(8, 80)))
@@ -185,3 +193,16 @@ def test_invalid_arguments() -> None:
         find_safe_area(np.zeros((8, 8), dtype=np.uint8), (2, 2), step=0)
     with pytest.raises(ValueError):
         find_safe_area(np.zeros((8, 8), dtype=np.uint8), (2, 2), start_xy=(np.nan, 1.0))
+
+
+def test_a_free_area_beyond_the_walked_spiral_is_found_as_the_naive_scan_finds_it() -> None:
+    """At the thesis's 640x480 with its 150x50 rectangle, the only free area lies ~200 px from the start,
+    beyond the compiled walk's 127 rings: the whole-image search takes over with the same result."""
+    binary = np.full((480, 640), 255, np.uint8)
+    binary[300:380, 500:640] = 0  # free: 140 px wide, too narrow for 150
+    binary[390:450, 420:600] = 0  # free: 180 x 60, holds the rectangle
+    area = find_safe_area(binary, (150, 50), start_xy=(200.0, 100.0))
+    assert area is not None and area.n_tested > safe_area._WALK_MAX
+    assert area == naive_find_safe_area(binary, (150, 50), start_xy=(200.0, 100.0))
+    x0, y0, w, h = area.rect
+    assert not binary[y0 : y0 + h, x0 : x0 + w].any()

@@ -21,6 +21,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from falter_gym.jit import HAVE_NUMBA
+from falter_gym.jit import jit as _jit
+
 THESIS_RECT_WH = (150, 50)
 """Copter rectangle of the thesis [px] at its 640x480 image (ch. 6.1)."""
 THESIS_IMAGE_WH = (640, 480)
@@ -28,7 +31,11 @@ THESIS_IMAGE_WH = (640, 480)
 
 _DIRECTIONS: tuple[tuple[int, int], ...] = ((1, 0), (0, 1), (-1, 0), (0, -1))  # right, down, left, up
 _RING_SEARCH_MAX = 4096
-"""Spiral points tested ring by ring before :func:`find_safe_area` switches to the whole-image search."""
+"""Spiral points tested ring by ring (without numba) before :func:`find_safe_area` switches to the
+whole-image search."""
+_WALK_MAX = 65536
+"""Spiral points walked one by one (compiled) before :func:`find_safe_area` switches to the whole-image
+search: a Chebyshev radius of 127 steps, beyond which one pass over the image costs less."""
 
 
 @dataclass(frozen=True)
@@ -172,6 +179,36 @@ def _result(x: int, y: int, rect_wh: tuple[int, int], n_tested: int) -> SafeArea
     return SafeArea(centre=(x, y), rect=(x - w // 2, y - h // 2, w, h), end=(x, y), n_tested=n_tested)
 
 
+@_jit
+def _nb_spiral_walk(integral, sx, sy, step, w, h, xmin, xmax, ymin, ymax, limit):  # type: ignore[no-untyped-def]
+    """The first ``limit`` points of :func:`iter_spiral` from ``(sx, sy)``: ``(x, y, n)`` of the first valid
+    candidate whose rectangle's pixel count in ``integral`` is 0 (``n`` its 1-based spiral position), or
+    ``(-1, -1, limit)``."""
+    x, y, n = sx, sy, 1
+    leg, left = 0, 1  # the leg (right, down, left, up, right, ...: lengths 1, 1, 2, 2, ...), its moves left
+    while n <= limit:
+        if xmin <= x <= xmax and ymin <= y <= ymax:
+            x0, y0 = x - w // 2, y - h // 2
+            count = integral[y0 + h, x0 + w] - integral[y0, x0 + w] - integral[y0 + h, x0] + integral[y0, x0]
+            if count == 0:
+                return x, y, n
+        if left == 0:
+            leg += 1
+            left = leg // 2 + 1
+        left -= 1
+        d = leg % 4
+        if d == 0:
+            x += step
+        elif d == 1:
+            y += step
+        elif d == 2:
+            x -= step
+        else:
+            y -= step
+        n += 1
+    return -1, -1, limit
+
+
 def find_safe_area(
     binary: np.ndarray,
     rect_wh: tuple[int, int],
@@ -200,8 +237,14 @@ def find_safe_area(
     (sx, sy), (xmin, xmax, ymin, ymax), n_total = prepared
     w, h = int(rect_wh[0]), int(rect_wh[1])
     integral = cv2.integral((binary != 0).astype(np.uint8), sdepth=cv2.CV_32S)
-    # Near the start (the usual case), whole spiral rings in batches until one holds a free candidate.
     done, radius = 0, 0
+    if HAVE_NUMBA:  # near the start (the usual case): the spiral walked point by point, O(1) per candidate
+        limit = min(n_total, _WALK_MAX)
+        x, y, n = _nb_spiral_walk(integral, sx, sy, step, w, h, xmin, xmax, ymin, ymax, limit)
+        if x >= 0:
+            return _result(int(x), int(y), rect_wh, int(n))
+        done = limit
+    # (without numba) whole spiral rings in batches until one holds a free candidate
     while done < min(n_total, _RING_SEARCH_MAX):
         upto = min((2 * radius + 1) ** 2, n_total)
         offsets = spiral_offsets(upto)[done:]
