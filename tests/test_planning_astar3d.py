@@ -17,7 +17,7 @@ from falter_gym.planning import (
     node_points,
     plan_path_3d,
 )
-from falter_gym.planning.astar3d import _goal_index, _neighbours
+from falter_gym.planning.astar3d import _goal_index, _neighbours, node_min_depth_reference
 from falter_gym.planning.depth import FAR_EPS_M
 
 W, H, RECT = 64, 48, (15, 5)
@@ -182,3 +182,27 @@ def test_free_goal_behind_a_near_barrier_is_unreachable() -> None:
     assert free[-1, :, 6].all() and not free[:, :, 4:6].any()
     assert plan_path_3d(depth, (55, 23), RECT, stride_wh=(8, 5), snap_goal=False) is None
     assert plan_path_3d(depth, (10, 23), RECT, stride_wh=(8, 5)) is not None
+
+
+def test_compiled_node_minima_equal_the_numpy_reference() -> None:
+    """node_min_depth's compiled pass gives the reference's minima bit for bit: NaN pixels (as the near
+    depth), pixels at and just below the saturation threshold in float32, overlapping and disjoint nodes,
+    a near depth beyond the threshold (NaN then counts as nothing within range)."""
+    rng = np.random.default_rng(0)
+    for trial in range(120):
+        h_img, w_img = int(rng.integers(10, 90)), int(rng.integers(10, 120))
+        depth = rng.uniform(0.5, 3.5, (h_img, w_img)).astype(np.float32 if trial % 2 else np.float64)
+        depth[rng.random(depth.shape) < 0.05] = np.nan
+        depth[rng.random(depth.shape) < 0.05] = np.float32(3.0 - FAR_EPS_M)
+        depth[rng.random(depth.shape) < 0.05] = np.nextafter(np.float32(3.0 - FAR_EPS_M), np.float32(0.0))
+        rect = (int(rng.integers(1, w_img // 2 + 1)), int(rng.integers(1, h_img // 2 + 1)))
+        stride = None if trial % 3 else (int(rng.integers(1, rect[0] + 1)), int(rng.integers(1, rect[1] + 1)))
+        grid = node_grid((w_img, h_img), rect, stride)
+        far, near = (3.0, 0.9) if trial % 4 else (2.4, 3.5)
+        fast = node_min_depth(depth, grid, far, near)
+        np.testing.assert_array_equal(fast, node_min_depth_reference(depth, grid, far, near))
+    # hand-computed, one 2x2 node: NaN reads as the near 0.9 m, 3.0 m (saturated) as nothing
+    one = node_grid((2, 2), (2, 2))
+    assert node_min_depth(np.array([[1.0, np.nan], [0.95, 2.5]]), one, 3.0, 0.9)[0, 0] == np.float32(0.9)
+    assert node_min_depth(np.array([[3.0, 2.0], [3.0, 3.0]]), one, 3.0, 0.9)[0, 0] == 2.0
+    assert np.isinf(node_min_depth(np.full((2, 2), 3.0), one, 3.0, 0.9)[0, 0])

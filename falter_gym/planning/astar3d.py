@@ -32,6 +32,8 @@ from typing import TypeVar
 
 import numpy as np
 
+from falter_gym.jit import HAVE_NUMBA
+from falter_gym.jit import jit as _jit
 from falter_gym.planning.depth import FAR_EPS_M, FAR_M, NEAR_M
 from falter_gym.planning.geometry import KINECT_HFOV_DEG, KINECT_VFOV_DEG, pixel_to_camera
 
@@ -159,12 +161,48 @@ def node_grid(
     return NodeGrid(x0=x0, y0=y0, rect_wh=(int(w), int(h)), centre=(cx, cy), image_wh=(int(img_w), int(img_h)))
 
 
+@_jit
+def _nb_node_min_depth(d, y0, x0, w, h, near, threshold, out):  # type: ignore[no-untyped-def]
+    inf = np.float32(np.inf)
+    for i in range(y0.shape[0]):
+        for j in range(x0.shape[0]):
+            m = inf
+            for y in range(y0[i], y0[i] + h):
+                for x in range(x0[j], x0[j] + w):
+                    v = d[y, x]
+                    if v != v:  # NaN
+                        v = near
+                    if v >= threshold:
+                        v = inf
+                    m = min(m, v)
+            out[i, j] = m
+
+
 def node_min_depth(depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, near_m: float = NEAR_M) -> np.ndarray:
     """Nearest obstacle depth inside each node rectangle [m], ``(ny, nx)``.
 
     Saturated pixels (``>= far_m - eps``, nothing within range) count as ``inf``; NaN counts as
-    ``near_m`` (unknown = obstacle).
+    ``near_m`` (unknown = obstacle). One compiled pass over the nodes' pixels, in float32 as
+    :func:`node_min_depth_reference` (the same minima).
     """
+    d = np.asarray(depth_m, dtype=np.float32)
+    if d.shape != (grid.image_wh[1], grid.image_wh[0]):
+        raise ValueError(f"depth image shape {d.shape} does not match grid image {grid.image_wh}")
+    if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
+        return node_min_depth_reference(d, grid, far_m, near_m)
+    out = np.empty((len(grid.y0), len(grid.x0)))
+    w, h = grid.rect_wh
+    # (the reference compares float32 pixels with the threshold as float32: numpy's weak Python scalars)
+    threshold = np.float32(far_m - FAR_EPS_M)
+    y0, x0 = np.asarray(grid.y0, np.int64), np.asarray(grid.x0, np.int64)
+    _nb_node_min_depth(np.ascontiguousarray(d), y0, x0, int(w), int(h), np.float32(near_m), threshold, out)
+    return out
+
+
+def node_min_depth_reference(
+    depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, near_m: float = NEAR_M
+) -> np.ndarray:
+    """:func:`node_min_depth` in numpy: the pixels mapped, then column minima per node row, then per node."""
     d = np.asarray(depth_m, dtype=np.float32)
     if d.shape != (grid.image_wh[1], grid.image_wh[0]):
         raise ValueError(f"depth image shape {d.shape} does not match grid image {grid.image_wh}")
