@@ -109,7 +109,7 @@ def print_stages(width: int, height: int, episodes: int) -> None:
     """Milliseconds per frame and share of the frame of each of :data:`STAGES`, in flight (the default preset)."""
     totals: dict[str, float] = {}
     with stage_timers(totals):
-        frames = len(time_flights("default", width, height, episodes))
+        frames = len(time_flights("default", width, height, episodes)[0])
     whole = totals["plan"]
     print(f"expert[default] at {width}x{height} in flight, {frames} frames of {episodes} episodes: ms per frame, share")
     for _, name, indent in STAGES:
@@ -117,49 +117,37 @@ def print_stages(width: int, height: int, episodes: int) -> None:
         print(f"  {'  ' * indent}{name:{24 - 2 * indent}s} {ms:7.3f}  {100 * totals.get(name, 0.0) / whole:5.1f} %")
 
 
-def time_flights(preset: str, width: int, height: int, episodes: int) -> list[float]:
+def time_flights(
+    preset: str, width: int, height: int, episodes: int, alone: bool = False
+) -> tuple[list[float], list[float]]:
     """Seconds per frame of the ``preset`` expert's ``plan`` over ``episodes`` whole held-out episodes that
-    it flies itself (its known floor maps from its own env, as ``predict`` has them)."""
+    it flies itself (its known floor maps from its own env, as ``predict`` has them), and with ``alone``
+    also of the same frames re-planned after each episode, in order from a fresh memory with nothing
+    between them: the same frames and memory as in flight (the expert is deterministic; asserted on the
+    actions), as a planner on its own core would run them (else an empty list)."""
     env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
     expert = FalterExpert.from_env(env, preset)
-    times = []
-    for seed in range(1_000_000, 1_000_000 + episodes):
-        obs, _ = env.reset(seed=seed)
-        memory, done = expert.new_memory(0), False
-        while not done:
-            t0 = time.perf_counter()
-            result = expert.plan(obs["depth"], obs["state"], memory)
-            times.append(time.perf_counter() - t0)
-            obs, _, terminated, truncated, _ = env.step(result.action)
-            done = terminated or truncated
-    env.close()
-    return times
-
-
-def time_alone(preset: str, width: int, height: int, episodes: int) -> list[float]:
-    """Seconds per frame of the ``preset`` expert re-planning the observations of its own flights (recorded
-    first, the env stepping then), from a fresh memory and in order: the same frames and memory as in
-    flight (the expert is deterministic; asserted on the actions), with nothing else between frames, as a
-    planner on its own core would run."""
-    env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
-    expert = FalterExpert.from_env(env, preset)
-    times = []
+    in_flight: list[float] = []
+    replanned: list[float] = []
     for seed in range(1_000_000, 1_000_000 + episodes):
         obs, _ = env.reset(seed=seed)
         memory, done, flown = expert.new_memory(0), False, []
         while not done:
+            t0 = time.perf_counter()
             result = expert.plan(obs["depth"], obs["state"], memory)
-            flown.append(({k: v.copy() for k, v in obs.items()}, result.action))
+            in_flight.append(time.perf_counter() - t0)
+            if alone:
+                flown.append(({k: v.copy() for k, v in obs.items()}, result.action))
             obs, _, terminated, truncated, _ = env.step(result.action)
             done = terminated or truncated
         memory = expert.new_memory(0)  # (the episode's world, and so its known floor map, is still the env's)
         for frame, action in flown:
             t0 = time.perf_counter()
             result = expert.plan(frame["depth"], frame["state"], memory)
-            times.append(time.perf_counter() - t0)
+            replanned.append(time.perf_counter() - t0)
             assert np.array_equal(result.action, action), "the expert re-planned its flight differently"
     env.close()
-    return times
+    return in_flight, replanned
 
 
 def time_frames(expert: FalterExpert, frames: list[tuple[dict, ExpertMemory]], repeats: int = 1) -> list[float]:
@@ -222,22 +210,17 @@ def main() -> None:
         episodes = args.episodes if width == 64 else max(1, args.episodes // 3)
         for preset in ("default", "thesis"):
             expert = FalterExpert.from_env(env, preset)
-            times = time_flights(preset, width, height, episodes)
-            med = statistics.median(times) * 1e3
-            print(
-                f"  expert[{preset:7s}] in flight {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms "
-                f"budget; {len(times)} frames, {episodes} episodes)"
-            )
-            times = time_alone(preset, width, height, episodes)
-            med = statistics.median(times) * 1e3
-            print(
-                f"  expert[{preset:7s}] alone     {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)"
-            )
-            times = time_frames(expert, frames, args.repeats)
-            med = statistics.median(times) * 1e3
-            print(
-                f"  expert[{preset:7s}] replay    {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget)"
-            )
+            in_flight, alone = time_flights(preset, width, height, episodes, alone=True)
+            replay = time_frames(expert, frames, args.repeats)
+            for label, times, extra in (
+                ("in flight", in_flight, f"; {len(in_flight)} frames, {episodes} episodes"),
+                ("alone    ", alone, ""),
+                ("replay   ", replay, ""),
+            ):
+                med = statistics.median(times) * 1e3
+                print(
+                    f"  expert[{preset:7s}] {label} {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget{extra})"
+                )
             if preset == "default":
                 ratio = compiled_vs_references(expert, frames, args.repeats)
                 print(f"  expert[{preset:7s}] with the numpy references of its compiled loops: {ratio:.2f}x the time")

@@ -440,11 +440,17 @@ def _norm(v: np.ndarray) -> float:
     """``float(np.linalg.norm(v))`` of one vector, bit for bit (the same ``dot`` and square root, as
     :func:`numpy.linalg.norm` computes it), without its per-call overhead (several calls a frame)."""
     x = np.asarray(v)
-    if not np.issubdtype(x.dtype, np.inexact):
+    if x.dtype.kind not in "fc":  # (np.issubdtype(dtype, np.inexact), without its cost)
         x = x.astype(float)
     x = x.ravel()
     sq = x.dot(x)
     return math.sqrt(sq) if x.dtype == np.float64 else float(np.sqrt(sq))  # (float32 in float32)
+
+
+def _window_cell(omap: ObstacleMap, xy: np.ndarray, lo: np.ndarray) -> tuple[int, int]:
+    """The cell of odometry point ``xy`` [m] in the window whose corner cell is ``lo``, as Python ints."""
+    row, col = omap.cell(xy)
+    return row - int(lo[0]), col - int(lo[1])
 
 
 def _tilt(roll: float, pitch: float) -> np.ndarray:
@@ -1155,10 +1161,9 @@ class FalterExpert:
         c, cam = self.cfg, self.camera
         others = range(1, len(c.band_centres))
         occ0, lo = frame.window(omap, 0, p, half, c.map_min_hits)
-        a = omap.to_cell(p) - lo
+        a = np.array(_window_cell(omap, p, lo))
         top = occ0.shape[0] - 1
-        row, col = omap.cell(target)
-        b = np.array((min(max(row - int(lo[0]), 0), top), min(max(col - int(lo[1]), 0), top)))  # (clipped)
+        b = np.array([min(max(v, 0), top) for v in _window_cell(omap, target, lo)])  # (clipped into the window)
         corridor = np.zeros(occ0.shape, np.uint8)
         width = max(1, int(round(cam.copter_width / c.map_resolution)))
         cv2.line(corridor, (int(a[1]), int(a[0])), (int(b[1]), int(b[0])), 1, thickness=width)
@@ -1330,8 +1335,7 @@ class FalterExpert:
             view = frame.views[band] = self._band_view(omap, band, p, half, yaw, frame, climb and c.climb_blind)
         occ, lo, hidden = view
         grid = frame.inflated(band, occ, radius, hidden)
-        row, col = omap.cell(p)
-        start = (row - int(lo[0]), col - int(lo[1]))
+        start = _window_cell(omap, p, lo)
         origin: tuple[int, ...] | None = None
         if not squeeze and observed and hidden is not None:
             dist = self._cone_geometry(occ.shape[0])[3]
@@ -1366,8 +1370,7 @@ class FalterExpert:
         frame: _FrameCache,
     ) -> np.ndarray | None:
         """:meth:`_band_path` from a free ``start`` cell of the window ``grid`` (corner cell ``lo``)."""
-        row, col = omap.cell(wp_odom)
-        wanted = (row - int(lo[0]), col - int(lo[1]))
+        wanted = _window_cell(omap, wp_odom, lo)
         key = (id(grid), wanted, start)  # grids live as long as the frame
         if key not in frame.goals:
             frame.goals[key] = self._window_goal(grid, wanted, start)

@@ -161,6 +161,14 @@ def node_grid(
     return NodeGrid(x0=x0, y0=y0, rect_wh=(int(w), int(h)), centre=(cx, cy), image_wh=(int(img_w), int(img_h)))
 
 
+def _grid_depth(depth_m: np.ndarray, grid: NodeGrid) -> np.ndarray:
+    """``depth_m`` [m] as float32, checked to be the ``grid``'s image."""
+    d = np.asarray(depth_m, dtype=np.float32)
+    if d.shape != (grid.image_wh[1], grid.image_wh[0]):
+        raise ValueError(f"depth image shape {d.shape} does not match grid image {grid.image_wh}")
+    return d
+
+
 @_jit
 def _nb_node_min_depth(d, y0, x0, w, h, near, threshold, out):  # type: ignore[no-untyped-def]
     inf = np.float32(np.inf)
@@ -185,9 +193,7 @@ def node_min_depth(depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, ne
     ``near_m`` (unknown = obstacle). One compiled pass over the nodes' pixels, in float32 as
     :func:`node_min_depth_reference` (the same minima).
     """
-    d = np.asarray(depth_m, dtype=np.float32)
-    if d.shape != (grid.image_wh[1], grid.image_wh[0]):
-        raise ValueError(f"depth image shape {d.shape} does not match grid image {grid.image_wh}")
+    d = _grid_depth(depth_m, grid)
     if not HAVE_NUMBA:  # pragma: no cover - numba is a dependency
         return node_min_depth_reference(d, grid, far_m, near_m)
     out = np.empty((len(grid.y0), len(grid.x0)))
@@ -203,9 +209,7 @@ def node_min_depth_reference(
     depth_m: np.ndarray, grid: NodeGrid, far_m: float = FAR_M, near_m: float = NEAR_M
 ) -> np.ndarray:
     """:func:`node_min_depth` in numpy: the pixels mapped, then column minima per node row, then per node."""
-    d = np.asarray(depth_m, dtype=np.float32)
-    if d.shape != (grid.image_wh[1], grid.image_wh[0]):
-        raise ValueError(f"depth image shape {d.shape} does not match grid image {grid.image_wh}")
+    d = _grid_depth(depth_m, grid)
     d = np.where(np.isnan(d), np.float32(near_m), d)
     d = np.where(d >= far_m - FAR_EPS_M, np.float32(np.inf), d)
     w, h = grid.rect_wh
