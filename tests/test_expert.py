@@ -194,6 +194,31 @@ def test_known_floor_map_walls_are_in_the_memory_where_the_world_has_them():
     env.close()
 
 
+@pytest.mark.parametrize("resolution", [0.1, 0.05, 0.04])
+def test_a_finer_memory_keeps_walls_gap_free_and_observes_the_own_disc(resolution: float):
+    """The mapping planner's sample densities were set at 0.1 m cells. In a finer memory the floor map's
+    walls (0.1 m cells) still mark every memory cell they cover, and the copter plans out of its start:
+    the 16 x 4 samples of its own disc, marked observed, left a ring of unobserved cells round its own cell
+    in 0.05 m cells, which enclosed it, and it braked in place for the whole episode (no map path)."""
+    env = gym.make("falter_gym/Rooms-v0")
+    obs, _ = env.reset(seed=1_500_000)
+    world = env.unwrapped.world
+    expert = FalterExpert.from_env(env, load_expert_config(map_resolution=resolution))
+    result = expert.plan(obs["depth"], obs["state"], memory := expert.new_memory(0))
+    omap = memory.obstacles
+    assert omap is not None and omap.known is not None and omap.seen is not None
+    start = np.asarray(world.start, float)[:2]
+    fm = world.floor_map
+    n = max(1, round(fm.resolution / resolution))
+    sub = (np.arange(n) + 0.5) * (fm.resolution / n) - fm.resolution / 2.0
+    walls = fm.cells_to_world(np.argwhere(fm.occupancy))
+    covered = (walls[:, None, :] + np.stack(np.meshgrid(sub, sub), -1).reshape(-1, 2)[None]).reshape(-1, 2)
+    cells = omap.to_cell(covered - start)
+    assert omap.known[cells[:, 0], cells[:, 1]].all()
+    assert result.mode != "brake"  # open floor ahead of the start of this world: a map path at once
+    env.close()
+
+
 def test_known_maps_come_from_each_env_of_a_vec_env():
     venv = make_vec_env("falter_gym/Rooms-v0", n_envs=2, seed=1_000_010)
     obs = venv.reset()

@@ -50,6 +50,17 @@ def test_a_level_ray_marks_the_cells_it_crosses(mark) -> None:  # type: ignore[n
     assert seen.sum() == 5
 
 
+def test_ray_marking_refuses_a_reach_per_ray_mismatch() -> None:
+    """The compiled loop reads one reach per ray without bounds checks: 4 rays with 2 readings (a depth image
+    sub-sampled otherwise than its rays) must fail loudly instead of reading past the array."""
+    seen = np.zeros((1, 10, 10), bool)
+    steps, lo, hi = np.arange(0.0, 3.0 + 1e-9, 0.1), np.array([[-0.25]]), np.array([[0.25]])
+    rays = np.tile([1.0, 0.0, 0.0], (4, 1))
+    with pytest.raises(ValueError, match="4 rays but 2 reach"):
+        mark_band_rays(seen, np.zeros(2), np.zeros(2), rays, np.ones(2), lo, hi, 0.1, steps, 0.0, 0.2)
+    assert not seen.any()
+
+
 def test_one_point_to_cell_equals_the_batch_conversion() -> None:
     """The single-point fast path of ObstacleMap.to_cell gives the batch path's cells, cell edges included."""
     omap = ObstacleMap.empty(64.0, 0.1, (1.5,), 0.25)

@@ -275,23 +275,44 @@ def load_expert_config(name_or_path: str = "default", **overrides: Any) -> Exper
     return build(ExpertConfig, data, prefix="expert.")
 
 
+#: The memory resolution [m] the mapping planner's sample densities were tuned at (configs/expert/default.yaml).
+_TUNED_RESOLUTION = 0.1
+
+
+def _fine_factor(coarse: float, fine: float) -> int:
+    """How many times finer [1] a ``fine`` cell [m] is than a ``coarse`` one, rounded up; 1 if not finer."""
+    return max(1, math.ceil(coarse / fine - 1e-9))
+
+
 @dataclass(frozen=True)
 class KnownMap:
     """What is known before an episode starts (DESIGN.md): the floor map (walls and doors only, no
     clutter) and where the goal lies on it, which ties the map to the copter's odometry frame."""
 
     walls: np.ndarray
-    """``(K, 2)`` world centres [m] of the floor map's wall cells (at the memory's resolution, each lands
-    in one memory cell and a wall stays gap-free)."""
+    """``(K, 2)`` world centres [m] of the floor map's wall cells."""
     goal_xy: np.ndarray
     """``(2,)`` world position of the goal [m]."""
+    cell: float = 0.1
+    """The floor map's cell size [m]: a memory at this resolution or coarser gets each wall cell in one of its
+    cells, gap-free; a finer one gets each wall cell as a block of sub-cells (:meth:`wall_points`)."""
+
+    def wall_points(self, resolution: float) -> np.ndarray:
+        """``(K', 2)`` world points [m] that mark the walls gap-free in a memory of ``resolution`` [m]: the
+        wall cells' centres, each spread over ``n x n`` sub-cell centres where the memory is ``n`` times finer."""
+        n = _fine_factor(self.cell, resolution)
+        if n == 1:
+            return self.walls
+        sub = (np.arange(n) + 0.5) * (self.cell / n) - self.cell / 2.0  # [m] sub-cell centres in a cell
+        grid = np.stack(np.meshgrid(sub, sub, indexing="ij"), axis=-1).reshape(-1, 2)
+        return (self.walls[:, None, :] + grid[None, :, :]).reshape(-1, 2)
 
     @classmethod
     def of_world(cls, world: Any) -> KnownMap:
         """From a :class:`falter_gym.envs.world.World`: its ``floor_map`` and ``goal`` only."""
         fm = world.floor_map
         centres = fm.cells_to_world(np.argwhere(fm.occupancy))
-        return cls(centres, np.asarray(world.goal, float)[:2].copy())
+        return cls(centres, np.asarray(world.goal, float)[:2].copy(), float(fm.resolution))
 
 
 @dataclass
@@ -493,12 +514,17 @@ class FalterExpert:
         # The mapping planner works on at most ~64 beams across (the thesis's 3072-beam sensor, ch. 7.1).
         self.map_stride = max(1, camera.width // 64)
         self.map_rays = self.rays[:: self.map_stride, :: self.map_stride]
-        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
-        rr = np.linspace(0.0, camera.copter_width / 2.0 + self.cfg.map_margin, 4)
+        # Sample densities tuned at 0.1 m cells, n times denser in a memory n times finer (else its own disc
+        # and the space between observed rays leave unobserved cells, which block).
+        fine = _fine_factor(_TUNED_RESOLUTION, self.cfg.map_resolution)
+        ang = np.linspace(0.0, 2.0 * np.pi, 16 * fine, endpoint=False)
+        rr = np.linspace(0.0, camera.copter_width / 2.0 + self.cfg.map_margin, 4 * fine)
         self._own_disc = np.stack([np.outer(rr, np.cos(ang)).ravel(), np.outer(rr, np.sin(ang)).ravel()], axis=1)
-        """``(64, 2)`` offsets [m] of the copter's own disc (its half width plus ``map_margin``) on 4 rings."""
-        # Observed-cell marking: every second mapping ray, sampled every map cell up to the camera's range.
-        self._seen_rays = self.map_rays[::2, ::2].reshape(-1, 3)
+        """``(64 n^2, 2)`` offsets [m] of the copter's own disc (its half width plus ``map_margin``) on 4 n rings."""
+        # Observed-cell marking: every second mapping ray (every one from 0.05 m cells on), sampled every map
+        # cell up to the camera's range.
+        self._seen_stride = max(1, 2 // fine)
+        self._seen_rays = self.map_rays[:: self._seen_stride, :: self._seen_stride].reshape(-1, 3)
         self._seen_steps = np.arange(0.0, camera.max_depth + 1e-9, self.cfg.map_resolution)
         self._band_column = np.asarray(self.cfg.band_centres, float)[:, None]
         self._camera_offset = np.asarray(camera.camera_offset, float)
@@ -748,7 +774,7 @@ class FalterExpert:
             memory.obstacles = ObstacleMap.empty(c.map_extent, c.map_resolution, c.band_centres, c.band_half)
             offset = memory.world_offset()
             if memory.known_map is not None and offset is not None:
-                memory.obstacles.add_known(memory.known_map.walls - offset)
+                memory.obstacles.add_known(memory.known_map.wall_points(c.map_resolution) - offset)
         else:
             memory.yaw = (
                 heading if self.cfg.use_compass else odometry_step(memory.yaw, memory.yaw_rate, rate, self.camera.dt)
@@ -840,7 +866,7 @@ class FalterExpert:
         omap = memory.obstacles
         assert omap is not None
         rays = self._seen_rays @ tilt.T
-        reach = depth[::2, ::2].reshape(-1)
+        reach = depth[:: self._seen_stride, :: self._seen_stride].reshape(-1)
         cam_body = tilt @ self._camera_offset
         hc = height + cam_body[2]
         steps = self._seen_steps

@@ -248,7 +248,10 @@ def mark_band_rays(
     resolution: float,
 ) -> None:
     """Exactly :func:`mark_band_rays_reference` (same cells), the stretches and the marking in one
-    compiled loop; ``steps`` must ascend."""
+    compiled loop; ``steps`` must ascend. One ``reach`` per ray, else ValueError (the compiled loop does not
+    check its indices)."""
+    if len(reach) != len(rays):
+        raise ValueError(f"mark_band_rays: {len(rays)} rays but {len(reach)} reach values; one per ray")
     if not HAVE_NUMBA:  # pragma: no cover
         mark_band_rays_reference(seen, origin, offset, rays, reach, lo, hi, margin, steps, yaw, resolution)
         return
