@@ -101,7 +101,7 @@ def cmd_trace(args: argparse.Namespace) -> int:
     the policy flies and the expert shadows it (the disagreement by mode over all the episodes)."""
     from falter_gym.agents.policies import load_policy
     from falter_gym.baselines import FalterExpert
-    from falter_gym.baselines.trace import TraceStep, disagreement, nearest_primitives, trace_episode
+    from falter_gym.baselines.trace import TraceStep, contacts, disagreement, nearest_primitives, trace_episode
 
     if args.episodes < 1:
         raise SystemExit(f"falter trace: --episodes {args.episodes}: allowed values: 1 or more")
@@ -109,9 +109,11 @@ def cmd_trace(args: argparse.Namespace) -> int:
     policy = load_policy(args.policy, env) if args.policy is not None else None
     expert = FalterExpert.from_env(env, args.preset)
     traced: list[TraceStep] = []
+    episodes: list[tuple[list[TraceStep], bool]] = []
     for seed in range(args.seed, args.seed + args.episodes):
         steps, info = trace_episode(env, expert, seed, policy=policy)
         traced += steps
+        episodes.append((steps, bool(info["collision"])))
         if args.episodes > 1:
             print(f"episode {seed}")
         for s in steps:
@@ -126,6 +128,7 @@ def cmd_trace(args: argparse.Namespace) -> int:
         print(f"{args.policy} flew; the expert's mode and its distance from the expert's action there{over}:")
         for row in disagreement(traced):
             print("  " + row.line())
+        print("  " + contacts(episodes).line())
     env.close()
     return 0
 

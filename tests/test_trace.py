@@ -10,7 +10,7 @@ import pytest
 
 import falter_gym  # noqa: F401
 from falter_gym.baselines import FalterExpert
-from falter_gym.baselines.trace import TraceStep, disagreement, nearest_primitives, trace_episode
+from falter_gym.baselines.trace import TraceStep, contacts, disagreement, nearest_primitives, trace_episode
 from falter_gym.cli import main
 from falter_gym.envs.primitives import Kind, Primitives
 
@@ -119,6 +119,31 @@ def test_disagreement_by_mode_is_hand_computed() -> None:
     assert map_.up_steps == 0 and np.isnan(map_.up_agreement) and "up sign" not in map_.line()
 
 
+def test_contact_modes_are_hand_computed() -> None:
+    """Two collided episodes end in climb and backtrack, one success ends in map (not counted); over the last
+    2 steps of the collided ones the flown forward commands are 0.4, 0.6, 0.2, 0.2 (mean 0.35) and the
+    expert's 0, 0, -0.3, -0.1 (mean -0.1); an unshadowed collision (the expert flew) does not count."""
+
+    def step(mode: str, fwd: float, flown: float | None) -> TraceStep:
+        return TraceStep(
+            0, (0.0, 0.0, 1.0), 0.0, mode, (fwd, 0, 0, 0), 0, 0.0, flown=None if flown is None else (flown, 0, 0, 0)
+        )
+
+    episodes = [
+        ([step("map", 1.0, 1.0), step("climb", 0.0, 0.4), step("climb", 0.0, 0.6)], True),
+        ([step("map", 0.8, 0.1), step("map", -0.3, 0.2), step("backtrack", -0.1, 0.2)], True),
+        ([step("map", 1.0, 1.0), step("map", 1.0, 0.0)], False),
+        ([step("look", 0.0, None)], True),
+    ]
+    c = contacts(episodes, window=2)
+    assert c.collisions == 2 and c.modes == (("backtrack", 1), ("climb", 1))
+    assert c.flown_forward == pytest.approx(0.35) and c.expert_forward == pytest.approx(-0.1)
+    assert "2 collisions; the expert's mode at the contact: backtrack 1, climb 1" in c.line()
+    assert "last 2 steps: flown +0.35, the expert's -0.10" in c.line()
+    none = contacts([(episodes[2][0], False)])
+    assert none.collisions == 0 and np.isnan(none.flown_forward) and "mode at the contact: none" in none.line()
+
+
 def test_trace_command_with_a_policy_prints_the_disagreement_by_mode(capsys) -> None:
     assert main(["trace", "1000003", "--every", "1000", "--policy", "random"]) == 0
     out = capsys.readouterr().out
@@ -126,6 +151,8 @@ def test_trace_command_with_a_policy_prints_the_disagreement_by_mode(capsys) -> 
     rows = re.findall(r"^  (\w+) +(\d+) steps \( *([0-9.]+)%\)  \|flown - expert\| = \[", out, flags=re.M)
     end = re.search(r"^end: \w+ after (\d+) steps", out, flags=re.M)
     assert rows and end and sum(int(n) for _, n, _ in rows) == int(end.group(1))
+    collided = re.search(r"^end: collision", out, flags=re.M) is not None
+    assert re.search(rf"^  {int(collided)} collisions; the expert's mode at the contact: ", out, flags=re.M)
 
 
 def test_trace_command_over_several_episodes_sums_the_disagreement_over_them(capsys) -> None:

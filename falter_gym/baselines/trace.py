@@ -146,6 +146,41 @@ def disagreement(steps: list[TraceStep]) -> list[ModeDisagreement]:
     return out
 
 
+#: Steps before a contact over which :func:`contacts` averages the forward commands.
+CONTACT_WINDOW = 8
+
+
+@dataclass(frozen=True)
+class ContactModes:
+    """How a policy's collisions came about, seen by the shadowing expert: its mode at each contact step
+    (most frequent first), and the forward command (of [-1, 1]) flown and the expert's, averaged over the
+    last ``window`` steps of those episodes (``nan`` without a collision)."""
+
+    collisions: int
+    modes: tuple[tuple[str, int], ...]
+    flown_forward: float
+    expert_forward: float
+    window: int = CONTACT_WINDOW
+
+    def line(self) -> str:
+        modes = ", ".join(f"{m} {n}" for m, n in self.modes) or "none"
+        return (
+            f"{self.collisions} collisions; the expert's mode at the contact: {modes}; forward command over the "
+            f"last {self.window} steps: flown {self.flown_forward:+.2f}, the expert's {self.expert_forward:+.2f}"
+        )
+
+
+def contacts(episodes: list[tuple[list[TraceStep], bool]], window: int = CONTACT_WINDOW) -> ContactModes:
+    """:class:`ContactModes` over shadowed episodes ``(steps, collided)``; the steps a policy flew only."""
+    collided = [steps for steps, hit in episodes if hit and steps and steps[-1].flown is not None]
+    counts = Counter(steps[-1].mode for steps in collided)
+    last = [s for steps in collided for s in steps[-window:] if s.flown is not None]
+    flown = float(np.mean([s.flown[0] for s in last])) if last else float("nan")  # type: ignore[index]
+    expert = float(np.mean([s.action[0] for s in last])) if last else float("nan")
+    modes = tuple(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+    return ContactModes(len(collided), modes, flown, expert, window)
+
+
 def nearest_primitives(prims: Primitives, position: np.ndarray, count: int = 3) -> list[tuple[float, str, int]]:
     """The ``count`` primitives of ``prims`` (:class:`falter_gym.envs.primitives.Primitives`) nearest to the
     point ``position`` [m]: (surface distance [m], kind, obstacle id; walls and floor have id -1)."""
