@@ -536,12 +536,49 @@ def test_laplace_likelihood_is_hand_computed_and_fits_the_median_where_the_gauss
             means[loss] = float(policy.get_distribution(batch).distribution.mean[0, 0])
     assert means["gaussian"] == pytest.approx(0.4, abs=0.05)
     assert means["laplace"] == pytest.approx(1.0, abs=0.05)
-    with pytest.raises(ValueError, match="allowed values: gaussian, laplace"):
+    with pytest.raises(ValueError, match="allowed values: gaussian, laplace, expectile"):
         action_likelihood(None, "l1")
     with pytest.raises(ConfigError, match="action_bins"):
         imitate_cfg(tmp_path, loss="laplace", policy={**SMALL_NET, "action_bins": 5})
     with pytest.raises(ConfigError, match="loss"):
         imitate_cfg(tmp_path, loss="l1")
+
+
+def test_forward_expectile_is_the_gaussian_at_one_half_and_fits_the_expectile(tmp_path: Path) -> None:
+    """loss expectile: at forward_expectile 0.5 the Gaussian's own log-density; at 0.25, fitted on forward 1.0
+    in 70 % of the samples and -1.0 in 30 %, the forward mean m solves 0.7 x 0.5 (1 - m) = 0.3 x 1.5 (m + 1)
+    (the weights 2 tau above it, 2 (1 - tau) below): m = -0.125 (the Gaussian's: 0.4); the other actions,
+    all 0.3, still fit their mean."""
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from falter_gym.agents.imitate import action_likelihood, bc_step, fit_optimizer, train_config_of
+    from falter_gym.agents.train import build_model
+
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    obs, _ = env.reset(seed=3)
+    env.close()
+    actions = torch.full((20, 4), 0.3)
+    actions[:14, 0], actions[14:, 0] = 1.0, -1.0
+    torch.manual_seed(0)
+    cfg = imitate_cfg(tmp_path, loss="expectile", forward_expectile=0.25, learning_rate=1e-2, weight_decay=0.0)
+    model = build_model(train_config_of(cfg), DummyVecEnv([lambda: evaluation.make_env(EnvSpec(**HALL_ENV))]))
+    policy = model.policy
+    batch = {k: torch.as_tensor(np.repeat(v[None], len(actions), 0)) for k, v in obs.items()}
+    dist = policy.get_distribution(batch)
+    half = action_likelihood(dist, "expectile", 0.5).log_prob(actions).detach()
+    torch.testing.assert_close(half, dist.log_prob(actions).detach())
+    optimizer = fit_optimizer(policy, cfg)
+    for _ in range(400):
+        bc_step(policy, optimizer, batch, actions, 0.0, "expectile", expectile=cfg.forward_expectile)
+    with torch.no_grad():
+        mean = policy.get_distribution(batch).distribution.mean[0]
+    assert float(mean[0]) == pytest.approx(-0.125, abs=0.05)
+    assert mean[1:].tolist() == pytest.approx([0.3, 0.3, 0.3], abs=0.05)
+    with pytest.raises(ConfigError, match="forward_expectile"):
+        imitate_cfg(tmp_path, loss="expectile", forward_expectile=1.0)
+    with pytest.raises(ConfigError, match="action_bins"):
+        imitate_cfg(tmp_path, loss="expectile", policy={**SMALL_NET, "action_bins": 5})
 
 
 def test_laplace_run_selects_epochs_by_the_absolute_error_and_logs_both_errors(tmp_path: Path) -> None:

@@ -16,7 +16,7 @@ ALGOS = ("ppo", "sac", "td3")
 VEC_ENVS = ("subproc", "inline", "grouped", "spin", "dummy")
 IMITATION_METHODS = ("bc", "dagger")
 #: ``loss`` values of ``falter imitate``: the likelihood the policy's actions are fitted by.
-IMITATION_LOSSES = ("gaussian", "laplace")
+IMITATION_LOSSES = ("gaussian", "laplace", "expectile")
 SPLITS = ("train", "test")
 #: First seed of each split (DESIGN.md): training worlds from 0, held-out worlds from 10^6.
 SPLIT_FIRST_SEED = {"train": 0, "test": 1_000_000}
@@ -284,8 +284,15 @@ class ImitateConfig:
         "the likelihood of the expert's actions that BC maximises: gaussian (the policy's own diagonal Gaussian: "
         "its mean fits the expert's conditional mean, between two of the expert's modes where one observation "
         "is followed by either) or laplace (the same mean and std read as a Laplace's location and scale: the "
-        "mean fits the conditional median, the more frequent mode); continuous actions only (action_bins 0)",
+        "mean fits the conditional median, the more frequent mode) or expectile (the Gaussian with the forward "
+        "command's squared error weighted 2 forward_expectile where the expert's forward command exceeds the "
+        "mean and 2 (1 - forward_expectile) where it falls short: the mean fits that expectile, below the "
+        "conditional mean where the expert sometimes stops and sometimes flies on); continuous actions only "
+        "(action_bins 0)",
         choices=IMITATION_LOSSES,
+    )
+    forward_expectile: float = param(
+        0.25, "loss expectile: the expectile of the expert's forward command the mean fits", low=0.01, high=0.99
     )
     ent_weight: float = param(1e-3, "entropy bonus in the BC loss", low=0.0)
     seq_len: int = param(
@@ -380,9 +387,9 @@ class ImitateConfig:
     )
 
     def __post_init__(self) -> None:
-        if self.loss == "laplace" and self.policy.action_bins:
+        if self.loss != "gaussian" and self.policy.action_bins:
             raise ValueError(
-                f"loss laplace fits continuous actions; policy.action_bins {self.policy.action_bins} makes them "
+                f"loss {self.loss} fits continuous actions; policy.action_bins {self.policy.action_bins} makes them "
                 "categorical: allowed: loss gaussian (the categoricals' own likelihood) or action_bins 0"
             )
         for key in ("select_rollouts", "select_episodes"):

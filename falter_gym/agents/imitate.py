@@ -3,6 +3,7 @@
 
 - **BC**: maximum likelihood of the expert's actions under the PPO policy's Gaussian (or, with
   ``loss: laplace``, a Laplace of the same mean and scale, whose mean fits the median instead; with
+  ``loss: expectile``, the Gaussian whose forward mean fits a low expectile of the expert's commands; with
   ``policy.action_bins``, its categoricals over binned set-points: :mod:`falter_gym.agents.discrete`),
   on expert episodes from training worlds (saved as a reusable dataset ``.npz``).
 - **DAgger** (Ross et al. 2011): after round 0 (BC), each round flies episodes where the expert acts
@@ -25,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import json
+import math
 import os
 import tempfile
 import time
@@ -321,7 +323,29 @@ def fit_optimizer(policy: Any, cfg: ImitateConfig) -> torch.optim.Optimizer:
     return torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
 
 
-def action_likelihood(dist: Any, loss: str = "gaussian") -> Any:
+class ForwardExpectile:
+    """The policy's diagonal Gaussian with the forward command's (action 0) squared error weighted
+    asymmetrically: ``2 tau`` where the expert's command lies above the mean, ``2 (1 - tau)`` below it
+    (``tau`` 0.5: the Gaussian itself). The maximum-likelihood mean of that dimension is the ``tau``-expectile
+    of the expert's commands (asymmetric least squares), not a normalised density's mean; ``entropy`` is the
+    Gaussian's. ``log_prob`` and ``entropy`` per sample, summed over the action dimensions."""
+
+    def __init__(self, normal: Any, tau: float) -> None:
+        self.normal, self.tau = normal, tau
+
+    def log_prob(self, actions: torch.Tensor) -> torch.Tensor:
+        mean, std = self.normal.mean, self.normal.stddev
+        z2 = ((actions - mean) / std) ** 2
+        above = (actions[:, 0] > mean[:, 0]).to(z2.dtype)
+        weight = 2.0 * (self.tau * above + (1.0 - self.tau) * (1.0 - above))
+        z2 = torch.cat([(weight * z2[:, 0])[:, None], z2[:, 1:]], dim=1)
+        return (-0.5 * z2 - torch.log(std) - 0.5 * math.log(2.0 * math.pi)).sum(dim=1)
+
+    def entropy(self) -> torch.Tensor:
+        return self.normal.entropy().sum(dim=1)
+
+
+def action_likelihood(dist: Any, loss: str = "gaussian", expectile: float = 0.5) -> Any:
     """What BC maximises the likelihood under: the SB3 action distribution ``dist`` itself (``gaussian``;
     binned actions: its categoricals), or (``laplace``) the Laplace of its Gaussian's mean and std as
     location and scale, per action dimension, whose maximum-likelihood location is the median of the
@@ -329,9 +353,11 @@ def action_likelihood(dist: Any, loss: str = "gaussian") -> Any:
     (summed over the action dimensions)."""
     if loss == "gaussian":
         return dist
-    if loss != "laplace":
-        raise ValueError(f"loss {loss!r}: allowed values: gaussian, laplace")
+    if loss not in ("laplace", "expectile"):
+        raise ValueError(f"loss {loss!r}: allowed values: gaussian, laplace, expectile")
     normal = dist.distribution
+    if loss == "expectile":  # (ForwardExpectile, with ``expectile`` as its tau)
+        return ForwardExpectile(normal, expectile)
     return torch.distributions.Independent(torch.distributions.Laplace(normal.mean, normal.stddev), 1)
 
 
@@ -344,6 +370,7 @@ def bc_step(
     loss: str = "gaussian",
     windows: tuple[torch.Tensor, int, int] | None = None,
     weights: torch.Tensor | None = None,
+    expectile: float = 0.5,
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
     expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
@@ -355,7 +382,7 @@ def bc_step(
         dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
     else:
         dist = window_distribution(policy, obs, *windows)
-    dist = action_likelihood(dist, loss)
+    dist = action_likelihood(dist, loss, expectile)
     log_prob, entropy = dist.log_prob(actions), dist.entropy()
     nll = -log_prob.mean() if weights is None else -(weights * log_prob).sum() / weights.sum()
     total = nll - ent_weight * (entropy.mean() if entropy is not None else 0.0)
@@ -453,7 +480,9 @@ def bc_fit(
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack, cfg.augment_shift, rng)
             actions = torch.as_tensor(_labels(model, data.action[fitted]), device=policy.device)
             w = None if weights is None else torch.as_tensor(weights[fitted], device=policy.device)
-            total += bc_step(policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows, w)
+            total += bc_step(
+                policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows, w, cfg.forward_expectile
+            )
             if average is not None:
                 average.update_parameters(policy)
             batches += 1
