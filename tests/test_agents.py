@@ -751,6 +751,23 @@ def _anchor_dataset(path: Path, n: int, rng: np.random.Generator, with_map: bool
     return path
 
 
+def test_anchor_forward_expectile_error_is_hand_computed() -> None:
+    """Means 0 against targets forward +1 and -1 (other actions 0.5 off): squared errors 1, 1 forward and
+    0.25 elsewhere. At tau 0.5 the plain mean squared error (1 x 2 + 0.25 x 6) / 8; at 0.25 the forward
+    target above the mean weighs 0.5, the one below 1.5: (0.5 + 1.5 + 1.5) / 8."""
+    import torch
+
+    from falter_gym.agents.anchor import forward_expectile_error
+
+    mean = torch.zeros((2, 4))
+    target = torch.tensor([[1.0, 0.5, 0.5, 0.5], [-1.0, -0.5, 0.5, -0.5]])
+    assert float(forward_expectile_error(mean, target, 0.5)) == pytest.approx(3.5 / 8)
+    assert float(forward_expectile_error(mean, target, 0.5)) == float(((mean - target) ** 2).mean())
+    assert float(forward_expectile_error(mean, target, 0.25)) == pytest.approx(3.5 / 8)
+    assert float(forward_expectile_error(mean, target[:1], 0.25)) == pytest.approx((0.5 + 0.75) / 4)
+    assert float(forward_expectile_error(mean, target[1:], 0.25)) == pytest.approx((1.5 + 0.75) / 4)
+
+
 def test_expert_anchor_pulls_the_actor_toward_the_dataset_actions_and_checks_its_input(tmp_path: Path) -> None:
     """With PPO's own learning rate 0, only the anchor moves the actor: its mean action on the dataset's
     observations ends far nearer the expert's than the same seed's untouched policy, and the loss it logs

@@ -62,6 +62,18 @@ def check_dataset(data: Dataset, observation_space: object, action_space: object
         raise ValueError(f"anchor.dataset {path}: actions of shape {data.action.shape[1:]}, allowed: {allowed}")
 
 
+def forward_expectile_error(mean: th.Tensor, target: th.Tensor, tau: float) -> th.Tensor:
+    """Mean squared error [action units²] of ``mean`` to ``target`` ``(N, A)``, the forward command's (action 0)
+    weighted ``2 tau`` where the target lies above the mean and ``2 (1 - tau)`` below it (``tau`` 0.5: the
+    plain mean squared error, computed as such)."""
+    sq = (mean - target) ** 2
+    if tau != 0.5:
+        above = (target[:, 0] > mean[:, 0]).to(sq.dtype)
+        weight = 2.0 * (tau * above + (1.0 - tau) * (1.0 - above))
+        sq = th.cat([(weight * sq[:, 0])[:, None], sq[:, 1:]], dim=1)
+    return sq.mean()
+
+
 class OnlineLabels:
     """A ring buffer of expert-labelled rollout states (the most recent ``capacity``): unnormalised
     observations (``depth``, ``state``, the memory image if any) with the expert's actions, read by the
@@ -106,7 +118,8 @@ class OnlineLabels:
 
 class ExpertAnchor(BaseCallback):
     """After every PPO update (at the start of the next rollout, once per update), ``params.steps``
-    Adam steps on the mean squared error [action units²] between the actor's mean action and the expert's
+    Adam steps on the mean squared error [action units²] (:func:`forward_expectile_error`) between the actor's
+    mean action and the expert's
     on ``params.batch_size`` samples of the dataset, drawn uniformly with ``seed``; the state normalised
     with the training VecNormalize's current statistics. Updates while the actor is frozen
     (``frozen_until`` env steps: :class:`falter_gym.agents.train.CriticWarmup`) are skipped. Logs
@@ -205,7 +218,8 @@ class ExpertAnchor(BaseCallback):
             targets.append(th.as_tensor(data.action[idx], device=policy.device))
         obs = {key: th.cat([part[key] for part in parts]) for key in parts[0]}
         mean = policy.get_distribution(obs).distribution.mean
-        loss = ((mean - th.cat(targets)) ** 2).mean()
+        target = th.cat(targets)
+        loss = forward_expectile_error(mean, target, self.params.forward_expectile)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)

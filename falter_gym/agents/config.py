@@ -180,6 +180,12 @@ class AnchorParams:
         low=0.0, high=1.0,
     )  # fmt: skip
     online_capacity: int = param(100_000, "with online_expert: the most recent labelled rollout states kept", low=1)
+    forward_expectile: float = param(
+        0.5,
+        "the forward command's squared error weighted 2 x this where the expert's command exceeds the actor's mean "
+        "and 2 x (1 - this) below it, as falter imitate's loss expectile (0.5: the plain squared error)",
+        low=0.01, high=0.99,
+    )  # fmt: skip
 
     @property
     def enabled(self) -> bool:
