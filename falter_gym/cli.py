@@ -108,11 +108,9 @@ def cmd_trace(args: argparse.Namespace) -> int:
     env = gym.make(args.env, config=args.config)
     policy = load_policy(args.policy, env) if args.policy is not None else None
     expert = FalterExpert.from_env(env, args.preset)
-    traced: list[TraceStep] = []
     episodes: list[tuple[list[TraceStep], bool]] = []
     for seed in range(args.seed, args.seed + args.episodes):
         steps, info = trace_episode(env, expert, seed, policy=policy)
-        traced += steps
         episodes.append((steps, bool(info["collision"])))
         if args.episodes > 1:
             print(f"episode {seed}")
@@ -124,6 +122,7 @@ def cmd_trace(args: argparse.Namespace) -> int:
         for dist, kind, ident in nearest_primitives(env.unwrapped.world.primitives, np.asarray(info["position"])):
             print(f"  {dist:.3f} m from a {kind} (obstacle {ident})")
     if policy is not None:
+        traced = [s for steps, _ in episodes for s in steps]
         over = f" over {args.episodes} episodes ({len(traced)} steps)" if args.episodes > 1 else ""
         print(f"{args.policy} flew; the expert's mode and its distance from the expert's action there{over}:")
         for row in disagreement(traced):

@@ -31,7 +31,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from falter_gym.agents.config import AnchorParams
-from falter_gym.agents.imitate import Dataset, obs_tensors
+from falter_gym.agents.imitate import Dataset, forward_expectile_weights, obs_tensors
 from falter_gym.agents.labels import EXPERT_ACTION
 from falter_gym.agents.memory import MAP_KEY
 from falter_gym.agents.train import actor_frozen
@@ -68,9 +68,7 @@ def forward_expectile_error(mean: th.Tensor, target: th.Tensor, tau: float) -> t
     plain mean squared error, computed as such)."""
     sq = (mean - target) ** 2
     if tau != 0.5:
-        above = (target[:, 0] > mean[:, 0]).to(sq.dtype)
-        weight = 2.0 * (tau * above + (1.0 - tau) * (1.0 - above))
-        sq = th.cat([(weight * sq[:, 0])[:, None], sq[:, 1:]], dim=1)
+        sq = forward_expectile_weights(target, mean.detach(), tau) * sq
     return sq.mean()
 
 

@@ -323,6 +323,16 @@ def fit_optimizer(policy: Any, cfg: ImitateConfig) -> torch.optim.Optimizer:
     return torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
 
 
+def forward_expectile_weights(target: torch.Tensor, mean: torch.Tensor, tau: float) -> torch.Tensor:
+    """``(N, A)`` weights of squared errors of ``mean`` to ``target``: 1, but for the forward command (action 0)
+    ``2 tau`` where the target lies above the mean and ``2 (1 - tau)`` below it (asymmetric least squares: the
+    weighted error's minimiser is the ``tau``-expectile, 0.5 the mean)."""
+    above = (target[:, 0] > mean[:, 0]).to(mean.dtype)
+    weights = torch.ones_like(mean)
+    weights[:, 0] = 2.0 * (tau * above + (1.0 - tau) * (1.0 - above))
+    return weights
+
+
 class ForwardExpectile:
     """The policy's diagonal Gaussian with the forward command's (action 0) squared error weighted
     asymmetrically: ``2 tau`` where the expert's command lies above the mean, ``2 (1 - tau)`` below it
@@ -335,10 +345,7 @@ class ForwardExpectile:
 
     def log_prob(self, actions: torch.Tensor) -> torch.Tensor:
         mean, std = self.normal.mean, self.normal.stddev
-        z2 = ((actions - mean) / std) ** 2
-        above = (actions[:, 0] > mean[:, 0]).to(z2.dtype)
-        weight = 2.0 * (self.tau * above + (1.0 - self.tau) * (1.0 - above))
-        z2 = torch.cat([(weight * z2[:, 0])[:, None], z2[:, 1:]], dim=1)
+        z2 = forward_expectile_weights(actions, mean.detach(), self.tau) * ((actions - mean) / std) ** 2
         return (-0.5 * z2 - torch.log(std) - 0.5 * math.log(2.0 * math.pi)).sum(dim=1)
 
     def entropy(self) -> torch.Tensor:
