@@ -98,7 +98,8 @@ def cmd_expert(args: argparse.Namespace) -> int:
 
 def cmd_trace(args: argparse.Namespace) -> int:
     """Episodes of the expert, step by step: its decisions, and what it ended next to; with --policy
-    the policy flies and the expert shadows it (the disagreement by mode over all the episodes)."""
+    the policy flies and the expert shadows it (the disagreement by mode over all the episodes, and the
+    expert's mode at each collision's contact)."""
     from falter_gym.agents.policies import load_policy
     from falter_gym.baselines import FalterExpert
     from falter_gym.baselines.trace import TraceStep, contacts, disagreement, nearest_primitives, trace_episode

@@ -195,7 +195,7 @@ def test_known_floor_map_walls_are_in_the_memory_where_the_world_has_them():
 
 
 @pytest.mark.parametrize("resolution", [0.1, 0.05, 0.04])
-def test_a_finer_memory_keeps_walls_gap_free_and_observes_the_own_disc(resolution: float):
+def test_a_finer_memory_keeps_walls_gap_free_and_plans_out_of_its_start(resolution: float):
     """The mapping planner's sample densities were set at 0.1 m cells. In a finer memory the floor map's
     walls (0.1 m cells) still mark every memory cell they cover, and the copter plans out of its start:
     the 16 x 4 samples of its own disc, marked observed, left a ring of unobserved cells round its own cell
