@@ -581,6 +581,76 @@ def test_forward_expectile_is_the_gaussian_at_one_half_and_fits_the_expectile(tm
         imitate_cfg(tmp_path, loss="expectile", policy={**SMALL_NET, "action_bins": 5})
 
 
+def test_mode_head_fits_the_mode_frequencies_and_adds_its_weighted_cross_entropy(tmp_path: Path) -> None:
+    """mode_weight: on 20 copies of one observation labelled with mode 2 in 14 and mode 5 in 6, the head's
+    softmax fits the frequencies (0.7, 0.3: cross-entropy's minimiser); the first step's loss is the plain
+    BC loss + mode_weight x the cross-entropy computed by hand from the head's logits, and the gradient
+    reaches the policy's actor."""
+    import torch
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from falter_gym.agents.imitate import ModeHead, actor_latent, bc_step, fit_optimizer, train_config_of
+    from falter_gym.agents.train import build_model
+    from falter_gym.baselines.expert import PLAN_MODES
+
+    env = evaluation.make_env(EnvSpec(**HALL_ENV))
+    obs, _ = env.reset(seed=3)
+    env.close()
+    torch.manual_seed(0)
+    cfg = imitate_cfg(tmp_path, mode_weight=0.5, learning_rate=1e-2, weight_decay=0.0)
+    model = build_model(train_config_of(cfg), DummyVecEnv([lambda: evaluation.make_env(EnvSpec(**HALL_ENV))]))
+    policy = model.policy
+    head = ModeHead(policy, len(PLAN_MODES))
+    batch = {k: torch.as_tensor(np.repeat(v[None], 20, 0)) for k, v in obs.items()}
+    actions = torch.full((20, 4), 0.3)
+    modes = torch.tensor([2] * 14 + [5] * 6)
+    with torch.no_grad():
+        logits = head(actor_latent(policy, batch))[0]
+        dist = policy.get_distribution(batch)
+        plain = float(-dist.log_prob(actions).mean())
+    log_softmax = logits - torch.logsumexp(logits, 0)
+    by_hand = -(14 * float(log_softmax[2]) + 6 * float(log_softmax[5])) / 20
+    optimizer = fit_optimizer(policy, cfg, head)
+    before = [p.detach().clone() for p in policy.mlp_extractor.policy_net.parameters()]
+    first = bc_step(policy, optimizer, batch, actions, 0.0, mode_aux=(head, modes, cfg.mode_weight))
+    assert first == pytest.approx(plain + 0.5 * by_hand, rel=1e-5)
+    assert any(not torch.equal(b, p) for b, p in zip(before, policy.mlp_extractor.policy_net.parameters()))
+    for _ in range(300):
+        bc_step(policy, optimizer, batch, actions, 0.0, mode_aux=(head, modes, cfg.mode_weight))
+    with torch.no_grad():
+        p = torch.softmax(head(actor_latent(policy, batch))[0], 0)
+    assert float(p[2]) == pytest.approx(0.7, abs=0.03) and float(p[5]) == pytest.approx(0.3, abs=0.03)
+    with pytest.raises(ConfigError, match="mode_weight"):
+        imitate_cfg(tmp_path, mode_weight=1.0, policy={**SMALL_NET, "lstm_hidden": 8})
+
+
+def test_mode_weighted_run_records_the_expert_modes_it_flew(tmp_path: Path) -> None:
+    """A BC run with mode_weight > 0 records each step's expert mode: the modes of the expert flying the run's
+    first training world alone (``trace_episode``), step for step; it logs the head's held-out accuracy; a
+    dataset= without modes is refused, naming mode_weight."""
+    from falter_gym.agents.config import SPLIT_FIRST_SEED
+    from falter_gym.agents.envs import make_env
+    from falter_gym.baselines import FalterExpert
+    from falter_gym.baselines.expert import PLAN_MODES
+    from falter_gym.baselines.trace import trace_episode
+
+    path = imitate(imitate_cfg(tmp_path, mode_weight=1.0, epochs=3))
+    data = Dataset.load(path.with_name("dataset.npz"))
+    assert data.mode is not None and data.mode.dtype == np.int8 and len(data.mode) == len(data)
+    first = SPLIT_FIRST_SEED["train"]
+    flown = data.mode[data.episode == first]
+    env = make_env(EnvSpec(**HALL_ENV))
+    steps, _ = trace_episode(env, FalterExpert.from_env(env, "default"), first)
+    env.close()
+    assert [PLAN_MODES[m] for m in flown] == [s.mode for s in steps[: len(flown)]]
+    log = json.loads(path.with_name("imitation_log.json").read_text())
+    assert 0.0 <= log[0]["val_mode_accuracy"] <= 1.0
+    plain = imitate(imitate_cfg(tmp_path, name="plain", epochs=1))
+    assert Dataset.load(plain.with_name("dataset.npz")).mode is None
+    with pytest.raises(ValueError, match="mode_weight"):
+        imitate(imitate_cfg(tmp_path, name="refused", mode_weight=1.0, dataset=str(plain.with_name("dataset.npz"))))
+
+
 def test_laplace_run_selects_epochs_by_the_absolute_error_and_logs_both_errors(tmp_path: Path) -> None:
     """A BC run with loss laplace: its epochs' held-out errors are absolute errors (the kept epoch the lowest of
     them), and its log holds the saved model's squared and absolute errors, as action_error computes them."""

@@ -384,6 +384,15 @@ class ImitateConfig:
     clearance_lookahead: float = param(
         0.5, "clearance_weight: the look ahead at the copter's velocity of the recorded gap [s]", low=0.0
     )
+    mode_weight: float = param(
+        0.0,
+        "an auxiliary loss: weight of the cross-entropy of a linear classifier on the actor's latent against the "
+        "mode each expert frame ended in (falter_gym.baselines.expert.PLAN_MODES, recorded with every collected "
+        "step: the dataset's mode key), so that the latent the action mean is linear in tells the expert's "
+        "stop, climb and back-off states from its flying ones; the classifier is not saved. Feed-forward "
+        "policies only. 0: off",
+        low=0.0,
+    )
     device: str = param("cpu", "torch device", choices=("cpu", "cuda", "auto"))
     torch_threads: int = param(1, "torch CPU threads", low=1, high=64)
     channels_last: bool = param(
@@ -397,6 +406,11 @@ class ImitateConfig:
             raise ValueError(
                 f"loss {self.loss} fits continuous actions; policy.action_bins {self.policy.action_bins} makes them "
                 "categorical: allowed: loss gaussian (the categoricals' own likelihood) or action_bins 0"
+            )
+        if self.mode_weight > 0 and self.policy.lstm_hidden:
+            raise ValueError(
+                f"mode_weight {self.mode_weight} fits a feed-forward actor's latent; policy.lstm_hidden "
+                f"{self.policy.lstm_hidden} makes it recurrent: allowed: mode_weight 0 or lstm_hidden 0"
             )
         for key in ("select_rollouts", "select_episodes"):
             if getattr(self, key) and (self.method != "dagger" or not self.rounds):

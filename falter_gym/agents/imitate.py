@@ -78,7 +78,7 @@ from falter_gym.envs.primitives import body_gap
 DATASET_KEYS = ("depth", "state", "action", "episode")
 #: Recorded with each step when the policy reads a memory image (falter_gym.agents.memory), and when the
 #: loss is clearance-weighted (``ImitateConfig.clearance_weight``).
-OPTIONAL_KEYS = (MAP_KEY, "gap")
+OPTIONAL_KEYS = (MAP_KEY, "gap", "mode")
 #: Seed offsets, inside one run seed's block of training worlds, of round 0 and each DAgger round.
 ROUND_STRIDE = 10_000
 
@@ -88,7 +88,9 @@ class Dataset:
     """Expert-labelled observations: ``depth (N, 1, H, W) uint8``, ``state (N, S) float32``,
     ``action (N, 4) float32`` (the expert's), ``episode (N,) int64`` (the episode's seed), for a
     memory-map policy ``map (N, bands, M, M) uint8`` (the memory image at each step), and for a
-    clearance-weighted loss ``gap (N,) float32`` (:func:`guard_gap` at each step [m])."""
+    clearance-weighted loss ``gap (N,) float32`` (:func:`guard_gap` at each step [m]), and for the auxiliary
+    mode loss ``mode (N,) int8`` (the index in :data:`falter_gym.baselines.expert.PLAN_MODES` of the mode the
+    expert's frame ended in: ``ImitateConfig.mode_weight``)."""
 
     depth: np.ndarray
     state: np.ndarray
@@ -96,6 +98,7 @@ class Dataset:
     episode: np.ndarray
     map: np.ndarray | None = None
     gap: np.ndarray | None = None
+    mode: np.ndarray | None = None
 
     def _keys(self) -> tuple[str, ...]:
         return DATASET_KEYS + tuple(k for k in OPTIONAL_KEYS if getattr(self, k) is not None)
@@ -199,6 +202,7 @@ def collect(
     memory_trail: bool,
     takeover: Takeover | None,
     gap_lookahead: float | None,
+    record_mode: bool,
     seeds: list[int],
 ) -> tuple[Dataset, list[dict[str, float]]]:
     """Fly one episode per seed: the expert acts with probability ``beta`` per step, else the learner
@@ -208,8 +212,10 @@ def collect(
     the trail channel if ``memory_trail``. With ``takeover`` (and a learner) the expert also flies the
     ``takeover.steps`` steps after each state :meth:`Takeover.due` flags; such an episode's ``success`` is
     0 (``assisted_success``: whether it reached the goal all the same; ``takeovers``: how often). With
-    ``gap_lookahead`` [s] each step records its :func:`guard_gap` (the dataset's ``gap``)."""
+    ``gap_lookahead`` [s] each step records its :func:`guard_gap` (the dataset's ``gap``), with ``record_mode``
+    the expert's mode (the dataset's ``mode``)."""
     from falter_gym.baselines import FalterExpert
+    from falter_gym.baselines.expert import PLAN_MODES
 
     torch.set_num_threads(1)
     env = make_env(env_spec)
@@ -222,12 +228,13 @@ def collect(
         for seed in seeds:
             rng = np.random.default_rng([mix_seed, seed])
             obs, info = env.reset(seed=seed)
-            depth, state, action, images, gaps = [], [], [], [], []
-            memory, lstate, start, maps = None, None, np.array([True]), None
+            depth, state, action, images, gaps, modes = [], [], [], [], [], []
+            memory, lstate, start, maps = expert.new_memory(0), None, np.array([True]), None
             done, steps, taken, expert_left = False, 0, 0, 0
             while not done and steps < max_steps:
-                label, memory = expert.predict(obs, memory, start)
-                label = np.clip(np.asarray(label, np.float32), -1.0, 1.0)
+                planned = expert.plan(obs["depth"], obs["state"], memory)  # (its predict, with the mode)
+                label = np.clip(np.asarray(planned.action, np.float32), -1.0, 1.0)
+                modes.append(PLAN_MODES.index(planned.mode))
                 seen = obs
                 if mapper is not None:
                     image, maps = mapper.push(obs["depth"][None], obs["state"][None], start, maps)
@@ -260,6 +267,7 @@ def collect(
                     np.full(steps, seed, np.int64),
                     np.stack(images) if mapper is not None else None,
                     np.asarray(gaps, np.float32) if gap_lookahead is not None else None,
+                    np.asarray(modes, np.int8) if record_mode else None,
                 )
             )
             success = float(info.get("is_success", False))
@@ -279,7 +287,7 @@ def collect_parallel(
     gap_lookahead = cfg.clearance_lookahead if cfg.clearance_weight > 0 else None
     parts = map_seed_chunks(
         collect, seeds, workers, cfg.env, cfg.expert, learner_path, beta, cfg.max_episode_steps, cfg.seed,
-        cfg.policy.memory_map, cfg.policy.memory_trail, takeover, gap_lookahead,
+        cfg.policy.memory_map, cfg.policy.memory_trail, takeover, gap_lookahead, cfg.mode_weight > 0,
     )  # fmt: skip
     return Dataset.join([d for d, _ in parts]), [s for _, chunk in parts for s in chunk]
 
@@ -316,11 +324,47 @@ def obs_tensors(
     return out
 
 
-def fit_optimizer(policy: Any, cfg: ImitateConfig) -> torch.optim.Optimizer:
+def fit_optimizer(policy: Any, cfg: ImitateConfig, head: torch.nn.Module | None = None) -> torch.optim.Optimizer:
     """Lay out ``policy``'s conv weights for fitting (channels-last with ``cfg.channels_last``, else
-    contiguous) and make its AdamW, after the layout: the optimizer's moments take the weights' layout."""
+    contiguous) and make its AdamW, after the layout: the optimizer's moments take the weights' layout; with
+    ``head`` (:class:`ModeHead`) its weights too."""
     policy.to(memory_format=torch.channels_last if cfg.channels_last else torch.contiguous_format)
-    return torch.optim.AdamW(policy.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    params = list(policy.parameters()) + (list(head.parameters()) if head is not None else [])
+    return torch.optim.AdamW(params, lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+
+
+class ModeHead(torch.nn.Module):
+    """The auxiliary classifier of ``ImitateConfig.mode_weight``: one linear layer from an SB3 actor-critic
+    policy's actor latent (``mlp_extractor.forward_actor`` of its actor features, what the action mean is
+    linear in) to one logit per expert mode (``n_modes``, :data:`falter_gym.baselines.expert.PLAN_MODES`).
+    It lives only while fitting: the saved model is the SB3 policy alone."""
+
+    def __init__(self, policy: Any, n_modes: int) -> None:
+        super().__init__()
+        self.linear = torch.nn.Linear(policy.mlp_extractor.latent_dim_pi, n_modes, device=policy.device)
+
+    def forward(self, latent: torch.Tensor) -> torch.Tensor:
+        return self.linear(latent)
+
+
+def actor_latent(policy: Any, obs: dict) -> torch.Tensor:
+    """``policy``'s actor latent for ``obs`` (SB3's ``get_distribution`` up to its action head)."""
+    features = policy.extract_features(obs)
+    if isinstance(features, tuple):  # (actor's, critic's) where the two do not share an extractor
+        features = features[0]
+    return policy.mlp_extractor.forward_actor(features)
+
+
+def mode_accuracy(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, head: ModeHead) -> float:
+    """The share of ``data``'s steps whose expert mode (``data.mode``) is ``head``'s most likely one."""
+    policy, hits = model.policy, 0
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        for start in range(0, len(data), 1024):
+            idx = np.arange(start, min(start + 1024, len(data)))
+            logits = head(actor_latent(policy, obs_tensors(data, idx, norm, policy.device)))
+            hits += int((logits.argmax(dim=1).cpu().numpy() == data.mode[idx]).sum())
+    return hits / max(len(data), 1)
 
 
 def forward_expectile_weights(target: torch.Tensor, mean: torch.Tensor, tau: float) -> torch.Tensor:
@@ -378,24 +422,34 @@ def bc_step(
     windows: tuple[torch.Tensor, int, int] | None = None,
     weights: torch.Tensor | None = None,
     expectile: float = 0.5,
+    mode_aux: tuple[ModeHead, torch.Tensor, float] | None = None,
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
     expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
     gradients clipped to norm 1. Returns the loss. For a recurrent policy ``windows`` is ``(starts, n_seq,
     burn_in)``: ``obs`` holds ``n_seq`` windows sequence-major and ``actions`` their fitted steps
     (:func:`falter_gym.agents.recurrent.window_distribution`). With ``weights`` (one per fitted sample) the
-    log-likelihood term is their weighted mean (:func:`clearance_weights`); the entropy's mean is unweighted."""
-    if windows is None:
+    log-likelihood term is their weighted mean (:func:`clearance_weights`); the entropy's mean is unweighted.
+    With ``mode_aux`` ``(head, modes, weight)`` (feed-forward only) the loss adds ``weight`` x the cross-entropy
+    of ``head`` (:class:`ModeHead`) on the actor latent against the expert's ``modes`` (indices, one per sample)."""
+    aux = 0.0
+    if windows is not None:
+        dist = window_distribution(policy, obs, *windows)
+    elif mode_aux is None:
         dist = policy.get_distribution(obs)  # the actor only: the loss has no value term
     else:
-        dist = window_distribution(policy, obs, *windows)
+        latent = actor_latent(policy, obs)
+        dist = policy._get_action_dist_from_latent(latent)
+        head, modes, weight = mode_aux
+        aux = weight * torch.nn.functional.cross_entropy(head(latent), modes)
     dist = action_likelihood(dist, loss, expectile)
     log_prob, entropy = dist.log_prob(actions), dist.entropy()
     nll = -log_prob.mean() if weights is None else -(weights * log_prob).sum() / weights.sum()
-    total = nll - ent_weight * (entropy.mean() if entropy is not None else 0.0)
+    total = nll - ent_weight * (entropy.mean() if entropy is not None else 0.0) + aux
     optimizer.zero_grad()
     total.backward()
-    torch.nn.utils.clip_grad_norm_(policy.parameters(), 1.0)
+    params = list(policy.parameters()) + (list(mode_aux[0].parameters()) if mode_aux is not None else [])
+    torch.nn.utils.clip_grad_norm_(params, 1.0)
     optimizer.step()
     return float(total.detach())
 
@@ -458,6 +512,7 @@ def bc_fit(
     validation: Dataset | None = None,
     epochs: int | None = None,
     average: AveragedModel | None = None,
+    head: ModeHead | None = None,
 ) -> tuple[list[float], list[float]]:
     """Maximise the policy's log-likelihood of the expert actions (``cfg.loss``: :func:`action_likelihood`;
     plus an entropy bonus, AdamW weight decay) for ``epochs`` (default ``cfg.epochs``); returns every epoch's
@@ -465,9 +520,15 @@ def bc_fit(
     ``validation`` and ``cfg.select_best_epoch`` the weights of the epoch with the lowest held-out
     error are kept (early stopping on the imitation's own validation worlds). With ``average``
     (:func:`weight_average`) it is updated after every minibatch step, the held-out error is the averaged
-    weights', and the epoch kept restores both the weights and their average."""
+    weights', and the epoch kept restores both the weights and their average. With ``head`` (:class:`ModeHead`,
+    ``cfg.mode_weight`` > 0) the loss adds the mode cross-entropy (:func:`bc_step`) on the dataset's ``mode``."""
     policy = model.policy
-    optimizer = fit_optimizer(policy, cfg)
+    if head is not None and data.mode is None:
+        raise ValueError(
+            f"mode_weight {cfg.mode_weight} needs the dataset's mode key (recorded by collections with mode_weight "
+            "> 0; a dataset= file without it has none): allowed: mode_weight 0"
+        )
+    optimizer = fit_optimizer(policy, cfg, head)
     starts = episode_starts(data.episode) if is_recurrent(model) else None
     weights = None
     if cfg.clearance_weight > 0:
@@ -487,8 +548,15 @@ def bc_fit(
             obs = obs_tensors(data, idx, norm, policy.device, cfg.policy.frame_stack, cfg.augment_shift, rng)
             actions = torch.as_tensor(_labels(model, data.action[fitted]), device=policy.device)
             w = None if weights is None else torch.as_tensor(weights[fitted], device=policy.device)
+            aux = None
+            if head is not None:
+                aux = (
+                    head,
+                    torch.as_tensor(data.mode[fitted], dtype=torch.long, device=policy.device),
+                    cfg.mode_weight,
+                )
             total += bc_step(
-                policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows, w, cfg.forward_expectile
+                policy, optimizer, obs, actions, cfg.ent_weight, cfg.loss, windows, w, cfg.forward_expectile, aux
             )
             if average is not None:
                 average.update_parameters(policy)
@@ -610,7 +678,7 @@ def imitation_model(cfg: ImitateConfig) -> tuple[BaseAlgorithm, VecNormalize]:
 
 def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     """Run BC or DAgger per ``cfg``; returns the saved model's path."""
-    from falter_gym.baselines.expert import load_expert_config  # (the expert loads lazily, as in collect)
+    from falter_gym.baselines.expert import PLAN_MODES, load_expert_config  # (lazily, as in collect)
 
     out = Path(cfg.runs_dir) / cfg.name
     if (out / "model.zip").exists():
@@ -654,10 +722,20 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         }
     ]
     average = weight_average(model.policy, cfg.ema_decay)
+    head = ModeHead(model.policy, len(PLAN_MODES)) if cfg.mode_weight > 0 else None
+
+    def mode_log() -> dict[str, float]:
+        if head is None or validation is None or not len(validation):
+            return {}
+        with averaged_weights(model.policy, average):
+            return {"val_mode_accuracy": mode_accuracy(model, norm, validation, head)}
+
     train0 = time.perf_counter()
-    losses, errors = bc_fit(model, norm, data, cfg, rng, validation, average=average)
+    losses, errors = bc_fit(model, norm, data, cfg, rng, validation, average=average, head=head)
     train_time = time.perf_counter() - train0
-    log[0].update(loss=losses, epoch_val_error=errors, **_held_out_errors(model, norm, validation, average))
+    log[0].update(
+        loss=losses, epoch_val_error=errors, **_held_out_errors(model, norm, validation, average), **mode_log()
+    )
 
     rounds = cfg.rounds if cfg.method == "dagger" else 0
     kept, keep = out / KEPT_DIR, bool(cfg.select_rollouts or cfg.select_episodes)
@@ -678,11 +756,11 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         norm.obs_rms["state"].update(new.state.astype(np.float64))
         train0 = time.perf_counter()
         epochs = cfg.round_epochs if r < rounds else None
-        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, epochs, average)
+        losses, errors = bc_fit(model, norm, data, cfg, rng, validation, epochs, average, head)
         train_time += time.perf_counter() - train0
         log.append(
             {"round": r, "beta": beta, "samples": len(data), "episodes": stats, "loss": losses,
-             "epoch_val_error": errors, **_held_out_errors(model, norm, validation, average)}
+             "epoch_val_error": errors, **_held_out_errors(model, norm, validation, average), **mode_log()}
         )  # fmt: skip
 
     data.save(out / "dataset.npz")

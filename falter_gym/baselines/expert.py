@@ -385,6 +385,12 @@ class Camera:
     dt: float = 1.0 / 15.0
 
 
+#: Every :attr:`PlanResult.mode` a planner frame can end in (``plan``: the thesis planner's path; the mapping
+#: planner's ``goal``, ``route``, ``brake``, ``backtrack``, ``look``, ``climb`` and ``map``), in the order whose
+#: indices ``falter imitate`` records as the expert's mode (``ImitateConfig.mode_weight``).
+PLAN_MODES: tuple[str, ...] = ("plan", "goal", "route", "brake", "backtrack", "look", "climb", "map")
+
+
 @dataclass
 class PlanResult:
     """One frame's plan, for inspection and figures."""
