@@ -875,6 +875,40 @@ def test_expert_anchor_pulls_the_actor_toward_the_dataset_actions_and_checks_its
         train_cfg(tmp_path, algo="sac", anchor={"dataset": str(path)})
 
 
+def test_anchor_mode_weight_fits_the_dataset_modes_and_saves_its_classifier(tmp_path: Path) -> None:
+    """anchor.mode_weight: on a dataset whose expert mode is the sign of the first state feature (climb where
+    it is positive, map elsewhere), the anchor's logged mode cross-entropy falls below its start, and each
+    checkpoint's anchor state holds the classifier. A dataset without modes, and the online expert beside
+    mode_weight, are refused naming the field."""
+    import csv
+
+    import torch as th
+
+    from falter_gym.baselines.expert import PLAN_MODES
+
+    plain = _anchor_dataset(tmp_path / "plain.npz", 64, np.random.default_rng(0))
+    data = Dataset.load(plain)
+    data.mode = np.where(data.state[:, 0] > 0, PLAN_MODES.index("climb"), PLAN_MODES.index("map")).astype(np.int8)
+    data.save(tmp_path / "modes.npz")
+    anchor = {"dataset": str(tmp_path / "modes.npz"), "steps": 10, "batch_size": 32, "learning_rate": 3e-3}
+    cfg = train_cfg(
+        tmp_path, name="modes", total_timesteps=384, checkpoint_freq=384,
+        ppo={"n_steps": 64, "batch_size": 64, "n_epochs": 1, "learning_rate": 0.0},
+        anchor={**anchor, "mode_weight": 1.0},
+    )  # fmt: skip
+    run = train(cfg).parent
+    with open(run / "progress.csv") as f:
+        log = [float(row["anchor/mode_loss"]) for row in csv.DictReader(f) if row.get("anchor/mode_loss")]
+    assert len(log) == 2 and log[1] < log[0]
+    saved = th.load(run / "checkpoints" / "rl_model_anchor_384_steps.pt", weights_only=False)
+    assert saved["head"]["linear.weight"].shape[0] == len(PLAN_MODES)
+    cfg = train_cfg(tmp_path, name="none", anchor={"dataset": str(plain), "mode_weight": 1.0})
+    with pytest.raises(ValueError, match="anchor.mode_weight"):
+        train(cfg)
+    with pytest.raises(ConfigError, match="anchor.mode_weight"):
+        train_cfg(tmp_path, anchor={"dataset": str(plain), "mode_weight": 1.0, "online_expert": "teacher"})
+
+
 def test_resume_continues_the_expert_anchor_from_its_checkpointed_state(tmp_path: Path) -> None:
     """Each checkpoint saves the anchor's Adam moments and sampling RNG beside the model, and ``--resume``
     restores them: the resumed run's anchor state counts the Adam steps and batch draws of both parts

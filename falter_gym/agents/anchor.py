@@ -31,10 +31,11 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from falter_gym.agents.config import AnchorParams
-from falter_gym.agents.imitate import Dataset, forward_expectile_weights, obs_tensors
+from falter_gym.agents.imitate import Dataset, ModeHead, actor_latent, forward_expectile_weights, obs_tensors
 from falter_gym.agents.labels import EXPERT_ACTION
 from falter_gym.agents.memory import MAP_KEY
 from falter_gym.agents.train import actor_frozen
+from falter_gym.baselines.expert import PLAN_MODES
 from falter_gym.config import atomic_write_bytes
 
 
@@ -121,7 +122,9 @@ class ExpertAnchor(BaseCallback):
     on ``params.batch_size`` samples of the dataset, drawn uniformly with ``seed``; the state normalised
     with the training VecNormalize's current statistics. Updates while the actor is frozen
     (``frozen_until`` env steps: :class:`falter_gym.agents.train.CriticWarmup`) are skipped. Logs
-    ``anchor/loss`` (the mean of the steps' losses) with each update.
+    ``anchor/loss`` (the mean of the steps' losses) with each update. With ``params.mode_weight`` each step
+    adds that weight x the cross-entropy of a :class:`falter_gym.agents.imitate.ModeHead` on the actor latent
+    against the dataset's expert modes (logged as ``anchor/mode_loss``).
 
     With ``params.online_expert`` (the training envs wrapped in
     :class:`falter_gym.agents.labels.ExpertLabels`) every rollout step's labelled observations go into an
@@ -151,6 +154,8 @@ class ExpertAnchor(BaseCallback):
         self.frozen_until = frozen_until
         self.resume_from = resume_from
         self.updates_seen = 0
+        self.head: ModeHead | None = None
+        self.mode_losses: list[float] = []
 
     @classmethod
     def from_file(
@@ -168,14 +173,24 @@ class ExpertAnchor(BaseCallback):
         if self.data is not None:
             check_dataset(self.data, self.model.observation_space, self.model.action_space, str(self.params.dataset))
         policy = self.model.policy
-        self.optimizer = th.optim.Adam(policy.parameters(), lr=self.params.learning_rate)
+        params = list(policy.parameters())
+        if self.params.mode_weight > 0:
+            if self.data is None or self.data.mode is None:
+                raise ValueError(
+                    f"anchor.mode_weight {self.params.mode_weight}: anchor.dataset {self.params.dataset} holds no "
+                    "expert modes (record them with falter imitate ... mode_weight=W); allowed: mode_weight 0"
+                )
+            self.head = ModeHead(policy, len(PLAN_MODES))
+            params += list(self.head.parameters())
+        self.optimizer = th.optim.Adam(params, lr=self.params.learning_rate)
         self.updates_seen = self.model._n_updates
         if self.resume_from is not None:
             self.load_state(self.resume_from)
 
     def state(self) -> dict[str, Any]:
         """What a resumed run needs to continue the anchor: the optimiser's state and the RNG's."""
-        return {"optimizer": self.optimizer.state_dict(), "rng": self.rng.bit_generator.state}
+        head = {"head": self.head.state_dict()} if self.head is not None else {}
+        return {"optimizer": self.optimizer.state_dict(), "rng": self.rng.bit_generator.state, **head}
 
     def save_state(self, path: Path) -> None:
         """Write :meth:`state` to ``path`` atomically."""
@@ -188,6 +203,8 @@ class ExpertAnchor(BaseCallback):
             saved = th.load(path, map_location=self.model.policy.device, weights_only=False)
             self.optimizer.load_state_dict(saved["optimizer"])
             self.rng.bit_generator.state = saved["rng"]
+            if self.head is not None:
+                self.head.load_state_dict(saved["head"])
         except Exception as err:  # noqa: BLE001
             raise ValueError(f"--resume: {path} is not an anchor state of this policy ({err})") from err
 
@@ -204,23 +221,34 @@ class ExpertAnchor(BaseCallback):
         return [(d, n) for d, n in ((self.data, min(batch - k, len(self.data))), (online, k)) if n > 0]
 
     def step(self) -> float | None:
-        """One anchor step; returns its loss (None: no labelled state yet)."""
+        """One anchor step; returns its action error (without the mode term; None: no labelled state yet)."""
         sources = self._sources()
         if not sources:
             return None
         policy, norm = self.model.policy, self.model.get_vec_normalize_env()
-        parts, targets = [], []
+        parts, targets, modes = [], [], []
         for data, n in sources:
             idx = self.rng.integers(0, len(data), size=n)
             parts.append(obs_tensors(data, idx, norm, policy.device))
             targets.append(th.as_tensor(data.action[idx], device=policy.device))
+            if self.head is not None:  # (mode_weight: the dataset is the only source)
+                modes.append(th.as_tensor(data.mode[idx], dtype=th.long, device=policy.device))
         obs = {key: th.cat([part[key] for part in parts]) for key in parts[0]}
-        mean = policy.get_distribution(obs).distribution.mean
         target = th.cat(targets)
-        loss = forward_expectile_error(mean, target, self.params.forward_expectile)
+        if self.head is None:
+            mean = policy.get_distribution(obs).distribution.mean
+            loss = total = forward_expectile_error(mean, target, self.params.forward_expectile)
+        else:
+            latent = actor_latent(policy, obs)
+            mean = policy._get_action_dist_from_latent(latent).distribution.mean
+            loss = forward_expectile_error(mean, target, self.params.forward_expectile)
+            mode_loss = th.nn.functional.cross_entropy(self.head(latent), th.cat(modes))
+            self.mode_losses.append(float(mode_loss.detach()))
+            total = loss + self.params.mode_weight * mode_loss
         self.optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        th.nn.utils.clip_grad_norm_(policy.parameters(), self.model.max_grad_norm)
+        total.backward()
+        params = list(policy.parameters()) + (list(self.head.parameters()) if self.head is not None else [])
+        th.nn.utils.clip_grad_norm_(params, self.model.max_grad_norm)
         self.optimizer.step()
         return float(loss.detach())
 
@@ -233,10 +261,13 @@ class ExpertAnchor(BaseCallback):
         if actor_frozen(self.model.num_timesteps, self.frozen_until):
             return  # (the update that just ran)
         self.model.policy.set_training_mode(True)
+        self.mode_losses: list[float] = []
         losses = [loss for loss in (self.step() for _ in range(self.params.steps)) if loss is not None]
         self.model.policy.set_training_mode(False)  # the rollout acts in evaluation mode
         if losses:
             self.logger.record("anchor/loss", float(np.mean(losses)))
+        if self.mode_losses:
+            self.logger.record("anchor/mode_loss", float(np.mean(self.mode_losses)))
 
     def _on_step(self) -> bool:
         if self.online is None:

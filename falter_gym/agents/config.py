@@ -186,6 +186,21 @@ class AnchorParams:
         "and 2 x (1 - this) below it, as falter imitate's loss expectile (0.5: the plain squared error)",
         low=0.01, high=0.99,
     )  # fmt: skip
+    mode_weight: float = param(
+        0.0,
+        "an auxiliary loss in each anchor step: weight of the cross-entropy of a linear classifier on the actor's "
+        "latent against the dataset's expert modes (falter imitate's mode_weight; a dataset recorded with it); "
+        "the classifier starts afresh and is saved with the anchor's state. 0: off",
+        low=0.0,
+    )
+
+    def __post_init__(self) -> None:
+        if self.mode_weight > 0 and (self.dataset is None or self.online_expert is not None):
+            raise ValueError(
+                f"anchor.mode_weight {self.mode_weight} fits the modes of anchor.dataset alone (dataset "
+                f"{self.dataset!r}, online_expert {self.online_expert!r}): allowed: a dataset without online_expert, "
+                "or mode_weight 0"
+            )
 
     @property
     def enabled(self) -> bool:
