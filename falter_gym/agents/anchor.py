@@ -261,7 +261,7 @@ class ExpertAnchor(BaseCallback):
         if actor_frozen(self.model.num_timesteps, self.frozen_until):
             return  # (the update that just ran)
         self.model.policy.set_training_mode(True)
-        self.mode_losses: list[float] = []
+        self.mode_losses = []
         losses = [loss for loss in (self.step() for _ in range(self.params.steps)) if loss is not None]
         self.model.policy.set_training_mode(False)  # the rollout acts in evaluation mode
         if losses:

@@ -357,12 +357,12 @@ def actor_latent(policy: Any, obs: dict) -> torch.Tensor:
 
 def mode_accuracy(model: BaseAlgorithm, norm: VecNormalize | None, data: Dataset, head: ModeHead) -> float:
     """The share of ``data``'s steps whose expert mode (``data.mode``) is ``head``'s most likely one."""
-    policy, hits = model.policy, 0
+    policy, hits, k = model.policy, 0, _stack_of(model, data)
     policy.set_training_mode(False)
     with torch.no_grad():
         for start in range(0, len(data), 1024):
             idx = np.arange(start, min(start + 1024, len(data)))
-            logits = head(actor_latent(policy, obs_tensors(data, idx, norm, policy.device)))
+            logits = head(actor_latent(policy, obs_tensors(data, idx, norm, policy.device, k)))
             hits += int((logits.argmax(dim=1).cpu().numpy() == data.mode[idx]).sum())
     return hits / max(len(data), 1)
 
