@@ -714,10 +714,12 @@ def test_with_takeover_the_expert_saves_a_learner_flying_into_a_wall(monkeypatch
 
     monkeypatch.setattr(imitate_module.SB3Policy, "load", staticmethod(lambda path, env: _FlySideways()))
     spec = EnvSpec(**HALL_ENV)
-    _, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, None, [0])
+    _, plain_stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, None, None, False, [0])
     assert plain_stats[0]["collision"] == 1.0 and plain_stats[0]["steps"] < 60
     assert "takeovers" not in plain_stats[0]
-    taken, stats = collect(spec, "default", "stub.zip", 0.0, 150, 0, 0, False, Takeover(0.05, 0.5, 15), None, [0])
+    taken, stats = collect(
+        spec, "default", "stub.zip", 0.0, 150, 0, 0, False, Takeover(0.05, 0.5, 15), None, False, [0]
+    )
     assert stats[0]["collision"] == 0.0 and stats[0]["takeovers"] >= 2
     assert stats[0]["success"] == 0.0 and len(taken) == stats[0]["steps"] > plain_stats[0]["steps"]
 
@@ -793,7 +795,7 @@ def test_collections_record_the_gap_that_closes_before_a_collision_and_weighting
     from falter_gym.agents.imitate import Dataset, bc_fit, collect, imitation_model
 
     monkeypatch.setattr(imitate_module.SB3Policy, "load", staticmethod(lambda path, env: _FlySideways()))
-    data, stats = collect(EnvSpec(**HALL_ENV), "default", "stub.zip", 0.0, 150, 0, 0, False, None, 0.5, [0])
+    data, stats = collect(EnvSpec(**HALL_ENV), "default", "stub.zip", 0.0, 150, 0, 0, False, None, 0.5, False, [0])
     assert stats[0]["collision"] == 1.0 and data.gap is not None and len(data.gap) == len(data) == stats[0]["steps"]
     assert data.gap[0] > 0.3 and data.gap[-1] < 0.05 and data.gap.min() == data.gap[-3:].min()
     path = tmp_path / "d.npz"

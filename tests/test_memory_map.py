@@ -209,7 +209,7 @@ def test_dagger_collection_shows_the_learner_every_frame_with_the_datasets_image
         return action, carry
 
     monkeypatch.setattr(SB3Policy, "predict", recording)
-    data, stats = collect(EnvSpec(**HALL_ENV), "default", str(path), 0.5, 40, 0, SIZE, False, None, None, [7])
+    data, stats = collect(EnvSpec(**HALL_ENV), "default", str(path), 0.5, 40, 0, SIZE, False, None, None, False, [7])
     monkeypatch.undo()
     assert len(seen) == len(data) == stats[0]["steps"] == 40
     assert all(np.array_equal(obs[MAP_KEY], image) for (obs, _), image in zip(seen, data.map))
