@@ -235,13 +235,10 @@ class ExpertAnchor(BaseCallback):
                 modes.append(th.as_tensor(data.mode[idx], dtype=th.long, device=policy.device))
         obs = {key: th.cat([part[key] for part in parts]) for key in parts[0]}
         target = th.cat(targets)
-        if self.head is None:
-            mean = policy.get_distribution(obs).distribution.mean
-            loss = total = forward_expectile_error(mean, target, self.params.forward_expectile)
-        else:
-            latent = actor_latent(policy, obs)
-            mean = policy._get_action_dist_from_latent(latent).distribution.mean
-            loss = forward_expectile_error(mean, target, self.params.forward_expectile)
+        latent = actor_latent(policy, obs)  # (SB3's get_distribution, its latent kept for the mode head)
+        mean = policy._get_action_dist_from_latent(latent).distribution.mean
+        loss = total = forward_expectile_error(mean, target, self.params.forward_expectile)
+        if self.head is not None:
             mode_loss = th.nn.functional.cross_entropy(self.head(latent), th.cat(modes))
             self.mode_losses.append(float(mode_loss.detach()))
             total = loss + self.params.mode_weight * mode_loss
