@@ -244,8 +244,7 @@ class ExpertAnchor(BaseCallback):
             total = loss + self.params.mode_weight * mode_loss
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()
-        params = list(policy.parameters()) + (list(self.head.parameters()) if self.head is not None else [])
-        th.nn.utils.clip_grad_norm_(params, self.model.max_grad_norm)
+        th.nn.utils.clip_grad_norm_(self.optimizer.param_groups[0]["params"], self.model.max_grad_norm)
         self.optimizer.step()
         return float(loss.detach())
 

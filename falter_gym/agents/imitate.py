@@ -426,7 +426,7 @@ def bc_step(
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
     expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
-    gradients clipped to norm 1. Returns the loss. For a recurrent policy ``windows`` is ``(starts, n_seq,
+    the gradients of ``optimizer``'s weights (:func:`fit_optimizer`'s) clipped to norm 1. Returns the loss. For a recurrent policy ``windows`` is ``(starts, n_seq,
     burn_in)``: ``obs`` holds ``n_seq`` windows sequence-major and ``actions`` their fitted steps
     (:func:`falter_gym.agents.recurrent.window_distribution`). With ``weights`` (one per fitted sample) the
     log-likelihood term is their weighted mean (:func:`clearance_weights`); the entropy's mean is unweighted.
@@ -448,8 +448,7 @@ def bc_step(
     total = nll - ent_weight * (entropy.mean() if entropy is not None else 0.0) + aux
     optimizer.zero_grad()
     total.backward()
-    params = list(policy.parameters()) + (list(mode_aux[0].parameters()) if mode_aux is not None else [])
-    torch.nn.utils.clip_grad_norm_(params, 1.0)
+    torch.nn.utils.clip_grad_norm_(optimizer.param_groups[0]["params"], 1.0)  # (the policy's, and the head's)
     optimizer.step()
     return float(total.detach())
 
