@@ -426,8 +426,9 @@ def bc_step(
 ) -> float:
     """One minibatch step of BC on an SB3 actor-critic ``policy``: the negative log-likelihood of the
     expert's ``actions`` (under :func:`action_likelihood`'s ``loss``) minus ``ent_weight`` x entropy,
-    the gradients of ``optimizer``'s weights (:func:`fit_optimizer`'s) clipped to norm 1. Returns the loss. For a recurrent policy ``windows`` is ``(starts, n_seq,
-    burn_in)``: ``obs`` holds ``n_seq`` windows sequence-major and ``actions`` their fitted steps
+    the gradients of ``optimizer``'s weights (:func:`fit_optimizer`'s) clipped to norm 1. Returns the loss.
+    For a recurrent policy ``windows`` is ``(starts, n_seq, burn_in)``: ``obs`` holds ``n_seq`` windows
+    sequence-major and ``actions`` their fitted steps
     (:func:`falter_gym.agents.recurrent.window_distribution`). With ``weights`` (one per fitted sample) the
     log-likelihood term is their weighted mean (:func:`clearance_weights`); the entropy's mean is unweighted.
     With ``mode_aux`` ``(head, modes, weight)`` (feed-forward only) the loss adds ``weight`` x the cross-entropy
