@@ -190,6 +190,20 @@ class ExpertConfig:
         "nearest its height, so that a height change from there is checked as one (observed disc, start "
         "clear with the full margin); else the band it flew in before",
     )
+    band_after_look: bool = param(
+        False,
+        "a look that reached its band's height makes that band the copter's own: its path there is planned "
+        "without first seeing the whole obstacle in the way absent at that height (the look was for seeing "
+        "the gap; the copter is in it); else the band it flew in before",
+    )
+    unclear_bands_after: int | None = param(
+        None,
+        "after this many frames in a row without a map path, a band in which the target is reachable is "
+        "flown also where the first obstacle across the straight corridor has not been seen absent at its "
+        "height (an obstacle passed under or over off the straight line: beside a pillar under a hanging box, "
+        "say); the height change still needs the copter's disc clear and observed there (None: never)",
+        low=1,
+    )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
     )
@@ -917,6 +931,8 @@ class FalterExpert:
         if memory.look_height is not None:
             if abs(memory.look_height - height) > c.height_tolerance and memory.look_frames < c.look_frames:
                 return PlanResult(self._look(wp, height, memory), binary, mode="look")
+            if c.band_after_look and abs(memory.look_height - height) <= c.height_tolerance:
+                memory.band = c.band_centres.index(memory.look_height)
             memory.look_height = None
         if not memory.trail or math.dist(memory.trail[-1][:2], p) >= c.map_resolution:
             memory.trail.append((float(p[0]), float(p[1]), height))
@@ -956,9 +972,10 @@ class FalterExpert:
         # Prefer a band in which the target itself is reachable; else the nominal band's partial path
         # (up to the free cell nearest the target).
         fallback = [0, memory.band] if c.partial_in_current_band and memory.band else [0]  # partial-path bands
+        unclear_ok = c.unclear_bands_after is not None and memory.frozen >= c.unclear_bands_after
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
             for k in order if (require or not self.cfg.prefer_reachable_band) else fallback:
-                if k and k != memory.band and not clears[k]:
+                if k and k != memory.band and not clears[k] and not (require and unclear_ok):
                     continue
                 path_xy = None
 
