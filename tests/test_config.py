@@ -31,17 +31,32 @@ def test_extends_a_shipped_preset_by_name(tmp_path):
     assert dataclasses.replace(cfg, height_tolerance=default.height_tolerance) == default
 
 
+#: The default preset's keys added in session 39, which the DAgger teachers keep off (their models were
+#: taught without them): the dataclass's own values, as the default was before.
+S39_KEYS = {"unclear_bands_after", "retreat_heights_in_place"}
+
+
+def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
+    default = load_expert_config("default")
+    assert default.unclear_bands_after == 20 and default.retreat_heights_in_place is True
+    for name in ("teacher", "teacher_nominal", "teacher_smooth"):
+        teacher = load_expert_config(name)
+        assert teacher.unclear_bands_after is None and teacher.retreat_heights_in_place is False, name
+    fields = {f.name: f.default for f in dataclasses.fields(default)}
+    assert fields["unclear_bands_after"] is None and fields["retreat_heights_in_place"] is False
+
+
 def test_teacher_preset_is_default_with_a_wider_height_tolerance():
     teacher, default = load_expert_config("teacher"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
-    assert changed == {"height_tolerance"}
+    assert changed == {"height_tolerance"} | S39_KEYS
     assert teacher.height_tolerance == 0.3 > default.height_tolerance
 
 
 def test_teacher_nominal_preset_widens_the_tolerance_in_the_nominal_band_only():
     teacher, default = load_expert_config("teacher_nominal"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
-    assert changed == {"nominal_height_tolerance"} and default.nominal_height_tolerance is None
+    assert changed == {"nominal_height_tolerance"} | S39_KEYS and default.nominal_height_tolerance is None
     assert teacher.nominal_height_tolerance == load_expert_config("teacher").height_tolerance == 0.3
 
 

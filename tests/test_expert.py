@@ -347,6 +347,11 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
+#: The default preset as it was before session 39 (its two keys off), for the closed-loop tests of the
+#: mechanisms that session 39's keys also touch in their worlds.
+BEFORE_S39: dict[str, Any] = {"unclear_bands_after": None, "retreat_heights_in_place": False}
+
+
 def _fly_episode(
     seed: int, max_steps: int, env_id: str = "falter_gym/Rooms-v0", **expert_overrides: Any
 ) -> tuple[dict, int]:
@@ -548,8 +553,9 @@ def test_a_stalled_copter_routes_round_a_blocked_door():
     """Validation world 1.5 x 10^6 + 389: a pillar 0.85 m behind the route's door closes it at the
     planner's clearance. After one stall the expert plans its own route over its memory, through another
     door, and reaches the goal; following the env's route it brakes and backs off until the limit. (Both
-    without the default's squeeze, which since session 11 passes the pillar at the guard radius.)"""
-    no_squeeze = {"squeeze_margin": None, "squeeze_after": 90}
+    without the default's squeeze, which since session 11 passes the pillar at the guard radius, and without
+    session 39's keys, which pass it as well.)"""
+    no_squeeze = {"squeeze_margin": None, "squeeze_after": 90, **BEFORE_S39}
     own, steps = _fly_episode(1_500_389, 600, **no_squeeze)
     assert own["is_success"] and not own["collision"] and steps < 550
     env_route, steps = _fly_episode(1_500_389, 600, reroute_stalls=None, **no_squeeze)
@@ -572,11 +578,14 @@ def test_a_climb_after_backing_off_under_a_hanging_box_is_checked_as_a_height_ch
     nominal one, so the climb back to 1.5 m under the box's edge was planned as no height change at all:
     no check of the copter's disc in the band above, and it climbed into the box. With
     ``band_after_retreat`` (the default preset) the band after the retreat is the one at the copter's
-    height, the climb is checked, and the copter reaches the goal."""
+    height, the climb is checked, and the copter reaches the goal. (Both without session 39's keys; with them
+    the copter gets there too, later.)"""
     assert load_expert_config("default").band_after_retreat is True
-    checked, steps = _fly_episode(1_500_359, 400)
+    checked, steps = _fly_episode(1_500_359, 400, **BEFORE_S39)
     assert checked["is_success"] and not checked["collision"] and steps < 350
-    unchecked, steps = _fly_episode(1_500_359, 400, band_after_retreat=False)
+    now, steps = _fly_episode(1_500_359, 600)
+    assert now["is_success"] and not now["collision"]
+    unchecked, steps = _fly_episode(1_500_359, 400, band_after_retreat=False, **BEFORE_S39)
     assert unchecked["collision"] and steps < 250
     assert unchecked["position"][2] < 1.1  # under the box, climbing
 
@@ -675,6 +684,20 @@ def test_over_low_clutter_the_copter_plans_on_in_its_own_band():
     assert on["is_success"] and not on["collision"] and steps < 400
     off, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0", partial_in_current_band=False)
     assert not off["is_success"] and steps == 450
+
+
+def test_after_a_stall_a_band_off_the_straight_line_is_flown():
+    """Corridor-v0 validation world 1.5 x 10^6 + 87: a pillar at x = 8.4 m closes the straight corridor, and a
+    hanging box beside it (x = 7.9 m, its lower edge at 1.0 m) leaves the way under it. The band under it was
+    never tried: the first obstacle across the straight corridor is the pillar, full height, so no other band
+    counts as clear, and the copter braked, backed off and came back until the time limit, always before
+    x = 7.5 m. With ``unclear_bands_after`` (20 frames without a map path; the default since session 39) it
+    descends to the 0.7 m band, passes under the box and is beyond the pillar within 200 steps."""
+    assert load_expert_config("default").unclear_bands_after == 20
+    on, _ = _fly_episode(1_500_087, 200, "falter_gym/Corridor-v0")
+    assert not on["collision"] and on["position"][0] > 9.0
+    off, _ = _fly_episode(1_500_087, 200, "falter_gym/Corridor-v0", unclear_bands_after=None)
+    assert not off["collision"] and not off["is_success"] and off["position"][0] < 7.6
 
 
 class _HoldHeight:

@@ -69,3 +69,14 @@ observed_after: 90
 # (Corridor-v0 validation, 50 episodes: success 0.50 -> 0.64, collisions 0.26 -> 0.18, 69 % -> 74 % of the
 # corridor flown; Rooms-v0 validation 400: 0.940 -> 0.932, collisions 0.022 -> 0.028; README).
 partial_in_current_band: true
+# Session 39: after 20 frames in a row without a map path, a band in which the target is reachable is
+# tried even where the first obstacle across the straight corridor has not been seen absent at its height
+# (a pillar in the corridor with a hanging box beside it, passed under: Corridor-v0 world 1.5*10^6 + 87, which
+# braked and backed off for the whole episode); and a back-off changes height only in place where the trail
+# did, so that the more frequent height changes are not undone on a diagonal (the new collisions without
+# it: rising into a hanging box, sinking onto a pillar's neighbour while backing off). Tuned on Corridor-v0
+# validation 1.5*10^6 + 0..99 (success 0.57 -> 0.56, collisions 0.18 -> 0.15, flown 70 % -> 73 %) and Rooms-v0
+# validation 1.5*10^6 + 400..1199 (0.907 / 0.050 / 0.043 -> 0.917 / 0.051 / 0.031); confirmed on Corridor-v0
+# validation 1.5*10^6 + 100..299 (0.550 / 0.220 / 0.230 -> 0.605 / 0.180 / 0.215, flown 72 % -> 77 %). README.
+unclear_bands_after: 20
+retreat_heights_in_place: true

@@ -8,3 +8,7 @@
 # (0.900 success vs 0.932 on 400 episodes, README session 25).
 extends: default
 height_tolerance: 0.3
+# Session 39's default keys stay off here: the DAgger models of the README were taught without them,
+# and their training commands keep reproducing them.
+unclear_bands_after: null
+retreat_heights_in_place: false

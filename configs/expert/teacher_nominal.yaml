@@ -7,3 +7,7 @@
 # Here the bands under hanging and over low obstacles keep the default preset's 0.08 m.
 extends: default
 nominal_height_tolerance: 0.3
+# Session 39's default keys stay off here: the DAgger models of the README were taught without them,
+# and their training commands keep reproducing them.
+unclear_bands_after: null
+retreat_heights_in_place: false

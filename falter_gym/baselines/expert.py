@@ -190,12 +190,6 @@ class ExpertConfig:
         "nearest its height, so that a height change from there is checked as one (observed disc, start "
         "clear with the full margin); else the band it flew in before",
     )
-    band_after_look: bool = param(
-        False,
-        "a look that reached its band's height makes that band the copter's own: its path there is planned "
-        "without first seeing the whole obstacle in the way absent at that height (the look was for seeing "
-        "the gap; the copter is in it); else the band it flew in before",
-    )
     unclear_bands_after: int | None = param(
         None,
         "after this many frames in a row without a map path, a band in which the target is reachable is "
@@ -931,8 +925,6 @@ class FalterExpert:
         if memory.look_height is not None:
             if abs(memory.look_height - height) > c.height_tolerance and memory.look_frames < c.look_frames:
                 return PlanResult(self._look(wp, height, memory), binary, mode="look")
-            if c.band_after_look and abs(memory.look_height - height) <= c.height_tolerance:
-                memory.band = c.band_centres.index(memory.look_height)
             memory.look_height = None
         if not memory.trail or math.dist(memory.trail[-1][:2], p) >= c.map_resolution:
             memory.trail.append((float(p[0]), float(p[1]), height))
