@@ -14,6 +14,7 @@ a single run's median by up to 30 %, hardly move).
 
     python benchmarks/planner_speed.py [--episodes 3] [--frames 300] [--core 0] [--repeats 1]
     python benchmarks/planner_speed.py --stages [--episodes 5]   # where the default frame's time goes
+    python benchmarks/planner_speed.py --presets default OTHER.yaml   # presets side by side (first: vs numpy)
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import os
 import statistics
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -195,6 +197,12 @@ def main() -> None:
     parser.add_argument("--core", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=1, help="time each frame this often, keep the least")
     parser.add_argument("--stages", action="store_true", help="only the default frame's stages, in flight at 64x48")
+    parser.add_argument(
+        "--presets",
+        nargs="+",
+        default=["default", "thesis"],
+        help="expert presets timed, names (configs/expert) or YAML paths (the first also against its numpy references)",
+    )
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {args.core})
@@ -208,10 +216,11 @@ def main() -> None:
         env = gym.make("falter_gym/Rooms-v0", sensor={"width": width, "height": height})
         print(f"\n{width}x{height}; replay: {len(frames)} frames recorded from held-out Rooms-v0 episodes")
         episodes = args.episodes if width == 64 else max(1, args.episodes // 3)
-        for preset in ("default", "thesis"):
+        for preset in args.presets:
             expert = FalterExpert.from_env(env, preset)
             in_flight, alone = time_flights(preset, width, height, episodes, alone=True)
             replay = time_frames(expert, frames, args.repeats)
+            name = Path(preset).stem if preset.endswith((".yaml", ".yml")) else preset
             for label, times, extra in (
                 ("in flight", in_flight, f"; {len(in_flight)} frames, {episodes} episodes"),
                 ("alone    ", alone, ""),
@@ -219,11 +228,11 @@ def main() -> None:
             ):
                 med = statistics.median(times) * 1e3
                 print(
-                    f"  expert[{preset:7s}] {label} {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget{extra})"
+                    f"  expert[{name:7s}] {label} {summary(times)}  ({budget_ms / med:5.1f}x inside the 66.7 ms budget{extra})"
                 )
-            if preset == "default":
+            if preset == args.presets[0]:
                 ratio = compiled_vs_references(expert, frames, args.repeats)
-                print(f"  expert[{preset:7s}] with the numpy references of its compiled loops: {ratio:.2f}x the time")
+                print(f"  expert[{name:7s}] with the numpy references of its compiled loops: {ratio:.2f}x the time")
         rect = scaled_rect_wh((width, height))
         binaries = [binary_depth(falter_gym.depth_to_metres(o["depth"][0])) for o, _ in frames[: min(len(frames), 60)]]
         fast, naive = [], []
