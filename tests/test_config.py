@@ -39,7 +39,7 @@ S39_KEYS = {"unclear_bands_after", "retreat_heights_in_place"}
 def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
     default = load_expert_config("default")
     assert default.unclear_bands_after == 20 and default.retreat_heights_in_place is True
-    for name in ("teacher", "teacher_nominal", "teacher_smooth"):
+    for name in ("default_s38", "teacher", "teacher_nominal", "teacher_smooth"):
         teacher = load_expert_config(name)
         assert teacher.unclear_bands_after is None and teacher.retreat_heights_in_place is False, name
     fields = {f.name: f.default for f in dataclasses.fields(default)}

@@ -347,8 +347,8 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
-#: The default preset as it was before session 39 (its two keys off), for the closed-loop tests of the
-#: mechanisms that session 39's keys also touch in their worlds.
+#: The default preset as it was before session 39 (its two keys off: configs/expert/default_s38.yaml as
+#: overrides), for the closed-loop tests of the mechanisms that session 39's keys also touch in their worlds.
 BEFORE_S39: dict[str, Any] = {"unclear_bands_after": None, "retreat_heights_in_place": False}
 
 

@@ -6,9 +6,6 @@
 # on a learner's flight (57 % -> 31 %, trace, session 25).
 # The evaluated expert stays `default`: this preset flies worse on the validation worlds
 # (0.900 success vs 0.932 on 400 episodes, README session 25).
-extends: default
+# default_s38: the default without session 39's keys, which taught the README's DAgger models.
+extends: default_s38
 height_tolerance: 0.3
-# Session 39's default keys stay off here: the DAgger models of the README were taught without them,
-# and their training commands keep reproducing them.
-unclear_bands_after: null
-retreat_heights_in_place: false

@@ -5,9 +5,6 @@
 # obstacles, most in band 1 (`falter trace 1000000 --episodes 100 --every 100000
 # --policy runs/dagger_teach_s0/model.zip`, README "Session 27").
 # Here the bands under hanging and over low obstacles keep the default preset's 0.08 m.
-extends: default
+# default_s38: the default without session 39's keys, which taught the README's DAgger models.
+extends: default_s38
 nominal_height_tolerance: 0.3
-# Session 39's default keys stay off here: the DAgger models of the README were taught without them,
-# and their training commands keep reproducing them.
-unclear_bands_after: null
-retreat_heights_in_place: false
