@@ -24,6 +24,7 @@ import numpy as np
 from falter_gym.jit import HAVE_NUMBA
 from falter_gym.jit import jit as _jit
 from falter_gym.planning import astar as _astar_reference
+from falter_gym.planning import layered_astar as _layered_reference
 from falter_gym.planning import line_of_sight as _los_reference
 from falter_gym.planning import simplify_path as _simplify_reference
 
@@ -133,14 +134,107 @@ def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed
     return np.empty(0, dtype=np.int64)
 
 
+@_jit
+def _nb_layered_astar(
+    blocked, transit, plane, width, start, goal, steps, vert, horiz, climb, g, parent, closed, hf, hg, hkey
+):  # type: ignore[no-untyped-def]
+    """:func:`_nb_astar` over layers of ``plane`` padded cells each (flat index ``layer * plane + cell``),
+    plus the moves between neighbouring layers at one cell where ``transit`` holds at both ends, of cost
+    ``climb[layer]``; ``goal`` is a cell index within a plane (reached in any layer). The flat index orders
+    nodes as the reference's ``(layer, row, col)`` tuples."""
+    sqrt2 = np.sqrt(2.0)
+    layers = blocked.shape[0] // plane
+    g[:] = np.inf
+    parent[:] = -1
+    closed[:] = False
+    sp = start % plane
+    sr, sc = sp // width, sp % width
+    gr, gc = goal // width, goal % width
+    g[start] = 0.0
+    hf[0] = np.sqrt(float((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc)))
+    hg[0] = 0.0
+    hkey[0] = start
+    n = 1
+    while n > 0:
+        g_cur, cur = hg[0], hkey[0]
+        n -= 1
+        if n > 0:
+            hf[0], hg[0], hkey[0] = hf[n], hg[n], hkey[n]
+            i = 0
+            while True:
+                left = 2 * i + 1
+                if left >= n:
+                    break
+                best = left
+                if left + 1 < n and _less(hf, hg, hkey, left + 1, left):
+                    best = left + 1
+                if _less(hf, hg, hkey, best, i):
+                    _swap(hf, hg, hkey, best, i)
+                    i = best
+                else:
+                    break
+        if closed[cur]:
+            continue
+        closed[cur] = True
+        if cur % plane == goal:
+            length = 1
+            k = cur
+            while k != start:
+                k = parent[k]
+                length += 1
+            out = np.empty(length, dtype=np.int64)
+            k = cur
+            for m in range(length - 1, -1, -1):
+                out[m] = k
+                k = parent[k]
+            return out
+        lay = cur // plane
+        for k in range(10):
+            if k < 8:
+                nxt = cur + steps[k]
+                step = sqrt2 if k >= 4 else 1.0
+            else:
+                d = -1 if k == 8 else 1
+                if not transit[cur] or lay + d < 0 or lay + d >= layers:
+                    continue
+                nxt = cur + d * plane
+                if not transit[nxt]:
+                    continue
+                step = climb[min(lay, lay + d)]
+            if blocked[nxt] or closed[nxt]:
+                continue
+            if 4 <= k < 8 and (blocked[cur + vert[k]] or blocked[cur + horiz[k]]):
+                continue
+            g_new = g_cur + step
+            if g_new < g[nxt]:
+                g[nxt] = g_new
+                parent[nxt] = cur
+                np_ = nxt % plane
+                nr, nc = np_ // width, np_ % width
+                j = n
+                hf[j] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
+                hg[j] = g_new
+                hkey[j] = nxt
+                n += 1
+                while j > 0:
+                    p = (j - 1) // 2
+                    if _less(hf, hg, hkey, j, p):
+                        _swap(hf, hg, hkey, j, p)
+                        j = p
+                    else:
+                        break
+    return np.empty(0, dtype=np.int64)
+
+
 _WORK: dict[int, tuple[np.ndarray, ...]] = {}
 
 
-def _work_buffers(cells: int) -> tuple[np.ndarray, ...]:
-    """Per-grid-size work buffers of :func:`_nb_astar`, allocated once per process."""
+def _work_buffers(cells: int, moves: int = 8) -> tuple[np.ndarray, ...]:
+    """Per-grid-size work buffers of :func:`_nb_astar` (``moves`` neighbours per node), allocated once per
+    process."""
     buf = _WORK.get(cells)
-    if buf is None:
-        cap = 8 * cells + 1
+    if buf is None or len(buf[3]) < moves * cells + 1:
+        cap = moves * cells + 1
         buf = (
             np.empty(cells),
             np.empty(cells, dtype=np.int64),
@@ -149,7 +243,8 @@ def _work_buffers(cells: int) -> tuple[np.ndarray, ...]:
             np.empty(cap),
             np.empty(cap, dtype=np.int64),
         )
-        _WORK.clear()  # keep one grid size: worlds of one env share it
+        if len(_WORK) >= 4:  # keep a few grid sizes: worlds of one env and a planner's windows share them
+            _WORK.clear()
         _WORK[cells] = buf
     return buf
 
@@ -248,6 +343,48 @@ def astar(occupancy: np.ndarray, start: Cell, goal: Cell) -> list[Cell] | None:
     if len(cells) == 0:
         return None
     return list(zip((cells // width - 1).tolist(), (cells % width - 1).tolist()))
+
+
+def layered_astar(
+    blocked: np.ndarray, transit: np.ndarray, start: tuple[int, int, int], goal: Cell, climb_cost: np.ndarray
+) -> list[tuple[int, int, int]] | None:
+    """Exactly :func:`falter_gym.planning.layered_astar` (same nodes), compiled."""
+    if not HAVE_NUMBA:  # pragma: no cover
+        return _layered_reference(blocked, transit, start, goal, climb_cost)
+    occ = np.asarray(blocked, dtype=bool)
+    tr = np.asarray(transit, dtype=bool)
+    cost = np.asarray(climb_cost, dtype=float)
+    if occ.ndim != 3 or tr.shape != occ.shape or cost.shape != (occ.shape[0] - 1,) or (cost < 0).any():
+        return _layered_reference(blocked, transit, start, goal, climb_cost)  # (its errors)
+    layers, rows, cols = occ.shape
+    sl, sr, sc, gr, gc = (int(v) for v in (*start, *goal))
+    if not (0 <= sl < layers and 0 <= sr < rows and 0 <= sc < cols) or occ[sl, sr, sc]:
+        return None
+    if not (0 <= gr < rows and 0 <= gc < cols):
+        return None
+    width = cols + 2
+    plane = (rows + 2) * width
+    padded = np.ones((layers, rows + 2, width), dtype=bool)
+    padded[:, 1:-1, 1:-1] = occ
+    through = np.zeros((layers, rows + 2, width), dtype=bool)
+    through[:, 1:-1, 1:-1] = tr
+    nodes = _nb_layered_astar(
+        padded.reshape(-1),
+        through.reshape(-1),
+        plane,
+        width,
+        sl * plane + (sr + 1) * width + sc + 1,
+        (gr + 1) * width + gc + 1,
+        _DR * width + _DC,
+        _DR * width,
+        _DC,
+        np.append(cost, 0.0),
+        *_work_buffers(padded.size, 10),
+    )
+    if len(nodes) == 0:
+        return None
+    cell = nodes % plane
+    return list(zip((nodes // plane).tolist(), (cell // width - 1).tolist(), (cell % width - 1).tolist()))
 
 
 def simplify_path(occupancy: np.ndarray, path: list[Cell]) -> list[Cell]:

@@ -37,6 +37,7 @@ from falter_gym.planning.kalman import (
     predict,
     update,
 )
+from falter_gym.planning.layered import layered_astar, layered_cost
 from falter_gym.planning.safe_area import (
     SafeArea,
     centre_start,
@@ -72,6 +73,8 @@ __all__ = [
     "init_state",
     "iter_spiral",
     "layer_depths",
+    "layered_astar",
+    "layered_cost",
     "line_of_sight",
     "naive_find_safe_area",
     "node_grid",
