@@ -34,6 +34,9 @@ def test_extends_a_shipped_preset_by_name(tmp_path):
 #: The default preset's keys added in session 39, which the DAgger teachers keep off (their models were
 #: taught without them): the dataclass's own values, as the default was before.
 S39_KEYS = {"unclear_bands_after", "retreat_heights_in_place"}
+#: Session 40's keys that the default sets (the layered search), off in every preset that extends default_s38 or
+#: default_s39; the layered search's remaining keys keep their dataclass values everywhere.
+S40_KEYS = {"layered_bands", "layered_climb_cost"}
 
 
 def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
@@ -46,17 +49,30 @@ def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
     assert fields["unclear_bands_after"] is None and fields["retreat_heights_in_place"] is False
 
 
+def test_session40_layered_search_is_on_in_the_default_and_off_before_it():
+    default = load_expert_config("default")
+    assert default.layered_bands is True and default.layered_climb_cost == 0.5
+    fields = {f.name: f.default for f in dataclasses.fields(default)}
+    assert fields["layered_bands"] is False and fields["layered_climb_cost"] == 1.0
+    for name in ("default_s38", "default_s39", "teacher", "teacher_nominal", "teacher_smooth"):
+        before = load_expert_config(name)
+        assert before.layered_bands is False and before.layered_climb_cost == 1.0, name
+    s39 = load_expert_config("default_s39")
+    changed = {f.name for f in dataclasses.fields(s39) if getattr(s39, f.name) != getattr(default, f.name)}
+    assert changed == S40_KEYS
+
+
 def test_teacher_preset_is_default_with_a_wider_height_tolerance():
     teacher, default = load_expert_config("teacher"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
-    assert changed == {"height_tolerance"} | S39_KEYS
+    assert changed == {"height_tolerance"} | S39_KEYS | S40_KEYS
     assert teacher.height_tolerance == 0.3 > default.height_tolerance
 
 
 def test_teacher_nominal_preset_widens_the_tolerance_in_the_nominal_band_only():
     teacher, default = load_expert_config("teacher_nominal"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
-    assert changed == {"nominal_height_tolerance"} | S39_KEYS and default.nominal_height_tolerance is None
+    assert changed == {"nominal_height_tolerance"} | S39_KEYS | S40_KEYS and default.nominal_height_tolerance is None
     assert teacher.nominal_height_tolerance == load_expert_config("teacher").height_tolerance == 0.3
 
 

@@ -35,9 +35,9 @@ HANGING_BEAM = "\n".join(
 LOW_WALL = HANGING_BEAM.replace("H", "L")
 
 
-def _actions(seed: int, n: int = 40) -> np.ndarray:
+def _actions(seed: int, n: int = 40, **expert_overrides: Any) -> np.ndarray:
     env = gym.make("falter_gym/Rooms-v0")
-    expert = FalterExpert.from_env(env)
+    expert = FalterExpert.from_env(env, load_expert_config("default", **expert_overrides))
     obs, _ = env.reset(seed=seed)
     state, out = None, []
     for _ in range(n):
@@ -59,7 +59,8 @@ def test_expert_is_deterministic():
 def test_ruling_out_disconnected_searches_changes_no_action(monkeypatch):
     """The planner skips band A* searches whose start and goal lie in different free regions
     (_FrameCache.connected); asking A* every time instead gives the same actions (an episode with
-    detours, where such searches occur)."""
+    detours, where such searches occur: without the layered search, which finds its path in this episode
+    before the bands' partial-path searches that are skipped)."""
     from falter_gym.baselines import expert as expert_module
 
     real, answers = expert_module._FrameCache.connected, []
@@ -69,9 +70,9 @@ def test_ruling_out_disconnected_searches_changes_no_action(monkeypatch):
         return answers[-1]
 
     monkeypatch.setattr(expert_module._FrameCache, "connected", counted)
-    fast = _actions(1_000_001, 150)
+    fast = _actions(1_000_001, 150, layered_bands=False)
     monkeypatch.setattr(expert_module._FrameCache, "connected", lambda self, grid, a, b: True)
-    slow = _actions(1_000_001, 150)
+    slow = _actions(1_000_001, 150, layered_bands=False)
     assert answers.count(False) > 10  # searches were skipped
     assert fast.shape == slow.shape and np.array_equal(fast, slow)
 
@@ -347,9 +348,12 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
+#: The default preset as it was before session 40 (its layered search off: configs/expert/default_s39.yaml as
+#: overrides), for the closed-loop tests of mechanisms whose failure without them the layered search rescues.
+BEFORE_S40: dict[str, Any] = {"layered_bands": False}
 #: The default preset as it was before session 39 (its two keys off: configs/expert/default_s38.yaml as
 #: overrides), for the closed-loop tests of the mechanisms that session 39's keys also touch in their worlds.
-BEFORE_S39: dict[str, Any] = {"unclear_bands_after": None, "retreat_heights_in_place": False}
+BEFORE_S39: dict[str, Any] = {"unclear_bands_after": None, "retreat_heights_in_place": False, **BEFORE_S40}
 
 
 def _fly_episode(
@@ -404,10 +408,11 @@ def test_a_look_over_a_low_box_before_a_door_finds_the_way():
     away, the goal behind the door. Beside the box the door is closed at the planner's clearance, and the
     camera at cruise height never sees over the box, so the upper band there stays unobserved; the start
     leaves no trail to back off along. With ``look_changes`` the expert climbs in place into that band
-    (mode "look"), sees over the box and flies over it; without, it brakes and turns until the limit."""
-    looked, steps = _fly_episode(1_500_245, 300)
+    (mode "look"), sees over the box and flies over it; without, it brakes and turns until the limit. Both runs without
+    session 40's layered search (BEFORE_S40), which finds the way here also without the look."""
+    looked, steps = _fly_episode(1_500_245, 300, **BEFORE_S40)
     assert looked["is_success"] and not looked["collision"] and steps < 150
-    blind, steps = _fly_episode(1_500_245, 300, look_changes=0)
+    blind, steps = _fly_episode(1_500_245, 300, look_changes=0, **BEFORE_S40)
     assert not blind["is_success"] and not blind["collision"] and steps == 300
     env = gym.make("falter_gym/Rooms-v0")
     expert = FalterExpert.from_env(env)
@@ -565,10 +570,11 @@ def test_a_stalled_copter_routes_round_a_blocked_door():
 def test_a_copter_that_brakes_and_flies_in_place_stalls_once_the_count_survives_the_flight():
     """Validation world 1.5 x 10^6 + 74: the copter alternates map-path frames with tube brakes without
     getting anywhere. When every frame of flight clears the braking count it never reaches a stall (no
-    back-off, no own route) and times out; with ``stuck_progress`` the count is cleared only 0.6 m away."""
-    kept, steps = _fly_episode(1_500_074, 600)
+    back-off, no own route) and times out; with ``stuck_progress`` the count is cleared only 0.6 m away. Both runs without
+    session 40's layered search (BEFORE_S40), which finds the way here also without the stall."""
+    kept, steps = _fly_episode(1_500_074, 600, **BEFORE_S40)
     assert kept["is_success"] and not kept["collision"] and steps < 500
-    cleared, steps = _fly_episode(1_500_074, 600, stuck_progress=None)
+    cleared, steps = _fly_episode(1_500_074, 600, stuck_progress=None, **BEFORE_S40)
     assert not cleared["is_success"] and not cleared["collision"] and steps == 600
 
 
@@ -594,12 +600,13 @@ def test_the_observed_disc_check_keeps_its_own_frame_count_when_the_squeeze_come
     """Validation world 1.5 x 10^6 + 399: ``observed_height_change`` is dropped after frames without a map
     path so that a frozen copter gets out. That count was ``squeeze_after``; with the default's squeeze
     at 30 frames (session 11) the check would go after 30 frames too (``observed_after=None``), and here
-    the copter then times out. With its own 90 frames (the default) it reaches the goal."""
+    the copter then times out. With its own 90 frames (the default) it reaches the goal. Both runs without
+    session 40's layered search (BEFORE_S40), which finds the way here also with either count."""
     default = load_expert_config("default")
     assert default.squeeze_after == 30 and default.observed_after == 90
-    own, steps = _fly_episode(1_500_399, 600)
+    own, steps = _fly_episode(1_500_399, 600, **BEFORE_S40)
     assert own["is_success"] and not own["collision"] and steps < 500
-    coupled, steps = _fly_episode(1_500_399, 600, observed_after=None)
+    coupled, steps = _fly_episode(1_500_399, 600, observed_after=None, **BEFORE_S40)
     assert not coupled["is_success"] and not coupled["collision"] and steps == 600
 
 
@@ -692,12 +699,27 @@ def test_after_a_stall_a_band_off_the_straight_line_is_flown():
     never tried: the first obstacle across the straight corridor is the pillar, full height, so no other band
     counts as clear, and the copter braked, backed off and came back until the time limit, always before
     x = 7.5 m. With ``unclear_bands_after`` (20 frames without a map path; the default since session 39) it
-    descends to the 0.7 m band, passes under the box and is beyond the pillar within 200 steps."""
+    descends to the 0.7 m band, passes under the box and is beyond the pillar within 200 steps. Both runs without
+    session 40's layered search (BEFORE_S40), which finds the way here also without the unclear band."""
     assert load_expert_config("default").unclear_bands_after == 20
-    on, _ = _fly_episode(1_500_087, 200, "falter_gym/Corridor-v0")
+    on, _ = _fly_episode(1_500_087, 200, "falter_gym/Corridor-v0", **BEFORE_S40)
     assert not on["collision"] and on["position"][0] > 9.0
-    off, _ = _fly_episode(1_500_087, 200, "falter_gym/Corridor-v0", unclear_bands_after=None)
+    off, _ = _fly_episode(1_500_087, 200, "falter_gym/Corridor-v0", unclear_bands_after=None, **BEFORE_S40)
     assert not off["collision"] and not off["is_success"] and off["position"][0] < 7.6
+
+
+def test_a_path_across_the_bands_leaves_a_hanging_box_sideways_and_climbs_over_the_table_beyond():
+    """Corridor-v0 validation world 1.5 x 10^6 + 137: the copter passes under a hanging box (x = 8.1 m) in the
+    0.7 m band and meets a table (x = 10.1 m, 0.73 m tall) that closes that band; the nominal band is closed
+    where it is (under the box). No band alone reaches the target, so without the layered search it braked,
+    backed off along its trail and came back until the limit, never beyond x = 9 m in 250 steps. With
+    ``layered_bands`` (the default since session 40) one search across the bands moves it out from under the
+    box, climbs to the nominal band there and flies over the table: beyond x = 11 m within 250 steps."""
+    assert load_expert_config("default").layered_bands is True
+    on, _ = _fly_episode(1_500_137, 250, "falter_gym/Corridor-v0")
+    assert not on["collision"] and on["position"][0] > 11.0
+    off, _ = _fly_episode(1_500_137, 250, "falter_gym/Corridor-v0", **BEFORE_S40)
+    assert not off["collision"] and not off["is_success"] and off["position"][0] < 9.0
 
 
 class _HoldHeight:

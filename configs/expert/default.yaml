@@ -80,3 +80,11 @@ partial_in_current_band: true
 # validation 1.5*10^6 + 100..299 (0.550 / 0.220 / 0.230 -> 0.605 / 0.180 / 0.215, flown 72 % -> 77 %). README.
 unclear_bands_after: 20
 retreat_heights_in_place: true
+# Session 40: where the target is out of reach in every band alone, plan across the bands (layered A*: one
+# layer per band, joined by height changes in place at cells whose copter-sized disc is observed in both):
+# out from under a hanging box sideways, climb, fly over the table beyond it (Corridor-v0 world 1.5*10^6 + 137,
+# which backed off and came back until the limit); one metre of height change costs half a metre of flight.
+# Tuned on Corridor-v0 validation 1.5*10^6 + 0..299 (0.590 / 0.170 / 0.240 -> 0.637 / 0.187 / 0.177, flown 76 % ->
+# 78 %) and Rooms-v0 validation 1.5*10^6 + 400..1199 (0.917 / 0.051 / 0.031 -> 0.924 / 0.049 / 0.028). README.
+layered_bands: true
+layered_climb_cost: 0.5

@@ -11,6 +11,7 @@ free rectangle exists at all it brakes and turns toward the more open side inste
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -197,6 +198,15 @@ class ExpertConfig:
         "height (an obstacle passed under or over off the straight line: beside a pillar under a hanging box, "
         "say); the height change still needs the copter's disc clear and observed there (None: never)",
         low=1,
+    )
+    layered_bands: bool = param(
+        False,
+        "when the target is out of reach in every band alone, plan across the bands (layered A*): fly in the "
+        "current band to a cell where the height may change (the copter's disc clear in every band passed "
+        "and observed in each), change height there in place, and fly on in the other band",
+    )
+    layered_climb_cost: float = param(
+        1.0, "cost of one metre of height change in the layered search, in metres of horizontal flight", low=0.0
     )
     vertical_first: bool = param(
         True, "fly over/under an obstacle blocking the straight corridor once the gap there has been observed"
@@ -965,7 +975,14 @@ class FalterExpert:
         # (up to the free cell nearest the target).
         fallback = [0, memory.band] if c.partial_in_current_band and memory.band else [0]  # partial-path bands
         unclear_ok = c.unclear_bands_after is not None and memory.frozen >= c.unclear_bands_after
+        layered = False
         for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
+            if not require and c.layered_bands:  # no band alone reaches the target: across the bands
+                leg = self._layered_leg(omap, p, height, targets, half, memory, frame)
+                if leg is not None:
+                    k, path_xy = leg
+                    best, layered = (0.0, k, path_xy, c.band_centres[k] if k else nominal), True
+                    break
             for k in order if (require or not self.cfg.prefer_reachable_band) else fallback:
                 if k and k != memory.band and not clears[k] and not (require and unclear_ok):
                     continue
@@ -1016,7 +1033,7 @@ class FalterExpert:
                     break
             if best is not None:
                 break
-        reachable = best is not None and require
+        reachable = best is not None and (layered or require)
         if not reachable and unobserved and memory.looks < c.look_changes:
             # The gap under/over the obstacle in the way is unobserved: change height in place to the
             # band of that gap, where the camera looks straight through it (a descent sees under a hanging
@@ -1116,7 +1133,7 @@ class FalterExpert:
             binary,
             mode="map",
             path=np.column_stack([path_xy, np.full(len(path_xy), target_h)]),
-            extra={"clearance": clear, "band": memory.band},
+            extra={"clearance": clear, "band": memory.band, **({"layered": True} if layered else {})},
         )
 
     def _extend_trail(
@@ -1452,6 +1469,98 @@ class FalterExpert:
                 return None
             cells = gridsearch.simplify_path(grid, found)
         return omap.to_xy(np.asarray(cells) + lo)
+
+    def _layered_leg(
+        self,
+        omap: ObstacleMap,
+        p: np.ndarray,
+        height: float,
+        targets: list[np.ndarray],
+        half: int,
+        memory: ExpertMemory,
+        frame: _FrameCache,
+    ) -> tuple[int, np.ndarray] | None:
+        """:meth:`_layered_path` toward the first of ``targets`` it reaches, with ``map_margin`` and then
+        ``min_margin`` (recorded as ``memory.margin``)."""
+        c = self.cfg
+        for target, margin in itertools.product(targets, dict.fromkeys((c.map_margin, c.min_margin))):
+            leg = self._layered_path(omap, p, height, target, half, margin, memory, frame)
+            if leg is not None:
+                memory.margin = margin
+                return leg
+        return None
+
+    def _layered_path(
+        self,
+        omap: ObstacleMap,
+        p: np.ndarray,
+        height: float,
+        target: np.ndarray,
+        half: int,
+        margin: float,
+        memory: ExpertMemory,
+        frame: _FrameCache,
+    ) -> tuple[int, np.ndarray] | None:
+        """The first leg of a path toward ``target`` [m] across the bands (``layered_bands``): the band to fly
+        in now and its waypoints ``(K, 2)`` [m] up to the cell where the height changes next (from ``p``
+        itself when the height changes first, followed by the path on in the new band), or None when no
+        such path reaches the target cell (within 1.5 cells, as ``require_goal``) or when the path found
+        stays in the copter's own band (that band's own search decides on those: a second opinion on its
+        goal cell made the two flip from frame to frame, Rooms-v0 world 1.5*10^6 + 74).
+
+        Every band is one layer of :func:`gridsearch.layered_astar`, the bands ordered by height: its
+        cells blocked as in :meth:`_band_path` (mapped obstacles grown by the copter's radius plus
+        ``margin`` [m], unobserved cells out of the view cone), and the height may change at a cell whose
+        copter-sized disc has been observed in both bands (at the copter's own cell, the rule of a height
+        change in place: the band's hidden cells, with ``climb_blind``)."""
+        c, cam = self.cfg, self.camera
+        res = c.map_resolution
+        order = np.argsort(np.asarray(c.band_centres), kind="stable")  # layer -> band
+        radius = (cam.copter_width / 2.0 + margin) / res
+        disc = self._cone_geometry(2 * half + 1)[3] <= cam.copter_width / 2.0
+        blocked, transit = [], []
+        lo, start = np.zeros(2, int), (0, 0)  # (the window's corner and the copter's cell: the same in every band)
+        for k in order.tolist():
+            view = frame.views.get(k)
+            if view is None:
+                climb = bool(k) and c.band_centres[k] > height
+                view = frame.views[k] = self._band_view(omap, k, p, half, memory.yaw, frame, climb and c.climb_blind)
+            occ, lo, hidden = view
+            start = _window_cell(omap, p, lo)
+            unseen, _ = frame.window(omap, k, p, half, 10**6, unseen_blocks=True)
+            through = ~inflate(unseen, cam.copter_width / 2.0 / res)
+            through[start] = hidden is None or not (hidden & disc).any()
+            blocked.append(frame.inflated(k, occ, radius, hidden))
+            transit.append(through)
+        occ3, transit3 = np.stack(blocked), np.stack(transit)
+        layer0 = int(np.flatnonzero(order == memory.band)[0])
+        if occ3[(layer0, *start)]:
+            return None
+        wanted = _window_cell(omap, target, lo)
+        goal = self._window_goal(occ3.all(axis=0), wanted, start)
+        top = occ3.shape[1] - 1
+        if (
+            goal is None
+            or math.hypot(goal[0] - min(max(wanted[0], 0), top), goal[1] - min(max(wanted[1], 0), top)) > 1.5
+        ):
+            return None
+        centres = np.asarray(c.band_centres)[order]
+        climb = np.abs(np.diff(centres)) / res * c.layered_climb_cost
+        nodes = gridsearch.layered_astar(occ3, transit3, (layer0, *start), goal, climb)
+        if nodes is None:
+            return None
+        legs = [list(g) for _, g in itertools.groupby(nodes, key=lambda n: n[0])]
+        if len(legs) == 1:
+            return None  # a path in the copter's own band alone: the band's own search decides on those
+        while len(legs) > 1 and len(legs[0]) == 1:  # the height changes here first: to the band it flies on in
+            legs.pop(0)
+        layer = legs[0][0][0]
+        cells = [(r, col) for _, r, col in legs[0]]
+        if len(cells) > 2:
+            cells = gridsearch.simplify_path(occ3[layer], cells)
+        xy = omap.to_xy(np.asarray(cells) + lo)
+        xy[0] = p
+        return int(order[layer]), xy
 
     @staticmethod
     def _nearest_free(grid: np.ndarray, cell: tuple[int, ...], radius: float) -> tuple[int, int] | None:
