@@ -43,6 +43,7 @@ from falter_gym.planning import (
     filter_step,
     find_safe_area,
     inflate,
+    layered_reachable,
     pixel_to_camera,
     plan_path_3d,
 )
@@ -438,14 +439,21 @@ class _FrameCache:
     windows: dict[tuple[int, int, bool], tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     labels: dict[int, np.ndarray] = field(default_factory=dict)
     """:func:`gridsearch.components` of the frame's (read-only, cached) grids, by ``id``."""
+    transits: dict[int, np.ndarray] = field(default_factory=dict)
+    """Per band: the window's cells where the layered search may change height (``_layered_path``)."""
 
     def connected(self, grid: np.ndarray, a: tuple[int, ...], b: tuple[int, ...]) -> bool:
         """False when no path joins cells ``a`` and ``b`` of the frame's ``grid`` (then ``astar`` finds
         none); True when one does or when either cell is occupied (``astar`` decides)."""
+        labels = self.components(grid)
+        return bool(labels[a] == labels[b] or labels[a] == 0 or labels[b] == 0)
+
+    def components(self, grid: np.ndarray) -> np.ndarray:
+        """:func:`gridsearch.components` of one of the frame's (read-only, cached) grids, once."""
         labels = self.labels.get(id(grid))
         if labels is None:
             labels = self.labels[id(grid)] = gridsearch.components(grid)
-        return bool(labels[a] == labels[b] or labels[a] == 0 or labels[b] == 0)
+        return labels
 
     def window(
         self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, min_hits: int, unseen_blocks: bool = False
@@ -1527,9 +1535,11 @@ class FalterExpert:
                 view = frame.views[k] = self._band_view(omap, k, p, half, memory.yaw, frame, climb and c.climb_blind)
             occ, lo, hidden = view
             start = _window_cell(omap, p, lo)
-            unseen, _ = frame.window(omap, k, p, half, 10**6, unseen_blocks=True)
-            through = ~inflate(unseen, cam.copter_width / 2.0 / res)
-            through[start] = hidden is None or not (hidden & disc).any()
+            through = frame.transits.get(k)
+            if through is None:  # (the same for every target and margin of the frame)
+                unseen, _ = frame.window(omap, k, p, half, 10**6, unseen_blocks=True)
+                through = frame.transits[k] = ~inflate(unseen, cam.copter_width / 2.0 / res)
+                through[start] = hidden is None or not (hidden & disc).any()
             blocked.append(frame.inflated(k, occ, radius, hidden))
             transit.append(through)
         occ3, transit3 = np.stack(blocked), np.stack(transit)
@@ -1546,6 +1556,8 @@ class FalterExpert:
             return None
         centres = np.asarray(c.band_centres)[order]
         climb = np.abs(np.diff(centres)) / res * c.layered_climb_cost
+        if not layered_reachable(occ3, transit3, (layer0, *start), goal, [frame.components(g) for g in blocked]):
+            return None  # what the search would return, without expanding the start's whole region
         nodes = gridsearch.layered_astar(occ3, transit3, (layer0, *start), goal, climb)
         if nodes is None:
             return None
