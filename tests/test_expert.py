@@ -77,40 +77,6 @@ def test_ruling_out_disconnected_searches_changes_no_action(monkeypatch):
     assert fast.shape == slow.shape and np.array_equal(fast, slow)
 
 
-def test_ruling_out_unreachable_layered_searches_changes_no_action(monkeypatch):
-    """The layered search is skipped where no path can join start and goal (``layered_reachable``, its
-    regions joined at the cells of height changes); searching every time instead gives the same actions, in
-    a corridor episode that plans across the bands (Corridor-v0 world 1.5 x 10^6 + 137)."""
-    from falter_gym.baselines import expert as expert_module
-
-    real, answers = expert_module.layered_reachable, []
-
-    def counted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
-        answers.append(real(*args, **kwargs))
-        return answers[-1]
-
-    def actions() -> np.ndarray:
-        env = gym.make("falter_gym/Corridor-v0")
-        expert = FalterExpert.from_env(env)
-        obs, _ = env.reset(seed=1_500_137)
-        state, out = None, []
-        for _ in range(250):
-            action, state = expert.predict(obs, state)
-            out.append(action)
-            obs, _, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                break
-        env.close()
-        return np.array(out)
-
-    monkeypatch.setattr(expert_module, "layered_reachable", counted)
-    fast = actions()
-    monkeypatch.setattr(expert_module, "layered_reachable", lambda *args, **kwargs: True)
-    slow = actions()
-    assert answers.count(False) > 5 and answers.count(True) > 5  # searches were skipped, and some were run
-    assert fast.shape == slow.shape and np.array_equal(fast, slow)
-
-
 def test_predict_single_and_batch_agree():
     env = gym.make("falter_gym/Rooms-v0")
     expert = FalterExpert.from_env(env)

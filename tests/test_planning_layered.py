@@ -9,7 +9,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from falter_gym.envs import gridsearch
-from falter_gym.planning import layered_astar, layered_cost, layered_reachable
+from falter_gym.planning import layered_astar, layered_cost
 
 SQRT2 = math.sqrt(2.0)
 
@@ -114,22 +114,6 @@ def test_layered_cost_equals_dijkstra_on_random_layered_grids() -> None:
         assert layered_cost(path, climb) == pytest.approx(want, abs=1e-6)
         assert gridsearch.layered_astar(occ, transit, start, goal, climb) == path  # the compiled port: same nodes
     assert reachable >= 30
-
-
-def test_layered_reachable_answers_as_the_search_does() -> None:
-    rng = np.random.default_rng(78)
-    answers = []
-    for _ in range(120):
-        layers = int(rng.integers(1, 5))
-        shape = (layers, int(rng.integers(3, 12)), int(rng.integers(3, 12)))
-        occ = rng.random(shape) < rng.uniform(0.2, 0.6)
-        transit = rng.random(shape) < rng.uniform(0.0, 0.6)
-        start = tuple(int(v) for v in rng.integers(0, shape))
-        goal = tuple(int(v) for v in rng.integers(0, shape[1:]))
-        found = layered_astar(occ, transit, start, goal, np.ones(layers - 1)) is not None
-        assert layered_reachable(occ, transit, start, goal) == found
-        answers.append(found)
-    assert 20 <= sum(answers) <= 100  # both answers occur often
 
 
 @pytest.mark.parametrize(

@@ -43,7 +43,6 @@ from falter_gym.planning import (
     filter_step,
     find_safe_area,
     inflate,
-    layered_reachable,
     pixel_to_camera,
     plan_path_3d,
 )
@@ -445,15 +444,10 @@ class _FrameCache:
     def connected(self, grid: np.ndarray, a: tuple[int, ...], b: tuple[int, ...]) -> bool:
         """False when no path joins cells ``a`` and ``b`` of the frame's ``grid`` (then ``astar`` finds
         none); True when one does or when either cell is occupied (``astar`` decides)."""
-        labels = self.components(grid)
-        return bool(labels[a] == labels[b] or labels[a] == 0 or labels[b] == 0)
-
-    def components(self, grid: np.ndarray) -> np.ndarray:
-        """:func:`gridsearch.components` of one of the frame's (read-only, cached) grids, once."""
         labels = self.labels.get(id(grid))
         if labels is None:
             labels = self.labels[id(grid)] = gridsearch.components(grid)
-        return labels
+        return bool(labels[a] == labels[b] or labels[a] == 0 or labels[b] == 0)
 
     def window(
         self, omap: ObstacleMap, band: int, p: np.ndarray, half: int, min_hits: int, unseen_blocks: bool = False
@@ -1556,8 +1550,6 @@ class FalterExpert:
             return None
         centres = np.asarray(c.band_centres)[order]
         climb = np.abs(np.diff(centres)) / res * c.layered_climb_cost
-        if not layered_reachable(occ3, transit3, (layer0, *start), goal, [frame.components(g) for g in blocked]):
-            return None  # what the search would return, without expanding the start's whole region
         nodes = gridsearch.layered_astar(occ3, transit3, (layer0, *start), goal, climb)
         if nodes is None:
             return None

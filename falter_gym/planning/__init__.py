@@ -37,7 +37,7 @@ from falter_gym.planning.kalman import (
     predict,
     update,
 )
-from falter_gym.planning.layered import layered_astar, layered_cost, layered_reachable
+from falter_gym.planning.layered import layered_astar, layered_cost
 from falter_gym.planning.safe_area import (
     SafeArea,
     centre_start,
@@ -75,7 +75,6 @@ __all__ = [
     "layer_depths",
     "layered_astar",
     "layered_cost",
-    "layered_reachable",
     "line_of_sight",
     "naive_find_safe_area",
     "node_grid",

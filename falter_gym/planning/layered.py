@@ -10,7 +10,6 @@ from __future__ import annotations
 import heapq
 import math
 
-import cv2
 import numpy as np
 
 from falter_gym.planning.grid import _NEIGHBOURS
@@ -100,52 +99,3 @@ def layered_cost(path: list[Node], climb_cost: np.ndarray) -> float:
     for (l0, r0, c0), (l1, r1, c1) in zip(path[:-1], path[1:]):
         total += float(climb_cost[min(l0, l1)]) if l0 != l1 else math.hypot(r1 - r0, c1 - c0)
     return total
-
-
-def layered_reachable(
-    blocked: np.ndarray,
-    transit: np.ndarray,
-    start: Node,
-    goal: tuple[int, int],
-    labels: list[np.ndarray] | None = None,
-) -> bool:
-    """Whether :func:`layered_astar` finds a path (the same answer, without expanding the start's region).
-
-    A layer's moves never cut corners, so two free cells of one layer are joined exactly when they share a
-    4-connected region; regions of neighbouring layers are joined where a height change is allowed. The
-    regions are labelled once per layer (``labels``: ``cv2.connectedComponents`` of each layer's free cells,
-    0 = blocked, when the caller has them) and joined by a union-find over the label pairs.
-    """
-    occ = np.asarray(blocked, dtype=bool)
-    tr = np.asarray(transit, dtype=bool)
-    layers, rows, cols = occ.shape
-    s = (int(start[0]), int(start[1]), int(start[2]))
-    gr, gc = int(goal[0]), int(goal[1])
-    if not (0 <= s[0] < layers and 0 <= s[1] < rows and 0 <= s[2] < cols) or occ[s]:
-        return False
-    if not (0 <= gr < rows and 0 <= gc < cols):
-        return False
-    if labels is None:
-        labels = [
-            cv2.connectedComponents(np.ascontiguousarray(~occ[k]).view(np.uint8), connectivity=4, ltype=cv2.CV_32S)[1]
-            for k in range(layers)
-        ]
-    base = np.cumsum([0] + [int(lab.max()) + 1 for lab in labels])  # layer k's label j -> node base[k] + j
-    parent = list(range(int(base[-1])))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for k in range(layers - 1):
-        joint = tr[k] & tr[k + 1] & (labels[k] > 0) & (labels[k + 1] > 0)
-        if joint.any():
-            pairs = np.unique(np.column_stack([labels[k][joint], labels[k + 1][joint]]), axis=0)
-            for a, b in pairs.tolist():
-                ra, rb = find(int(base[k]) + a), find(int(base[k + 1]) + b)
-                if ra != rb:
-                    parent[ra] = rb
-    root = find(int(base[s[0]]) + int(labels[s[0]][s[1], s[2]]))
-    return any(labels[k][gr, gc] > 0 and find(int(base[k]) + int(labels[k][gr, gc])) == root for k in range(layers))
