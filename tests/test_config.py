@@ -34,9 +34,9 @@ def test_extends_a_shipped_preset_by_name(tmp_path):
 #: The default preset's keys added in session 39, which the DAgger teachers keep off (their models were
 #: taught without them): the dataclass's own values, as the default was before.
 S39_KEYS = {"unclear_bands_after", "retreat_heights_in_place"}
-#: Session 40's keys that the default sets (the layered search), off in every preset that extends default_s38 or
-#: default_s39; the layered search's remaining keys keep their dataclass values everywhere.
-S40_KEYS = {"layered_bands", "layered_climb_cost"}
+#: Session 40's keys that the default sets (the layered search, the speed-rise limit), off in every preset that
+#: extends default_s38 or default_s39.
+S40_KEYS = {"layered_bands", "layered_climb_cost", "map_speed_rise"}
 
 
 def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
@@ -49,14 +49,15 @@ def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
     assert fields["unclear_bands_after"] is None and fields["retreat_heights_in_place"] is False
 
 
-def test_session40_layered_search_is_on_in_the_default_and_off_before_it():
+def test_session40_keys_are_on_in_the_default_and_off_before_it():
     default = load_expert_config("default")
-    assert default.layered_bands is True and default.layered_climb_cost == 0.5
+    assert default.layered_bands is True and default.layered_climb_cost == 0.5 and default.map_speed_rise == 0.2
     fields = {f.name: f.default for f in dataclasses.fields(default)}
-    assert fields["layered_bands"] is False and fields["layered_climb_cost"] == 1.0
+    assert fields["layered_bands"] is False and fields["layered_climb_cost"] == 1.0 and fields["map_speed_rise"] is None
     for name in ("default_s38", "default_s39", "teacher", "teacher_nominal", "teacher_smooth"):
         before = load_expert_config(name)
         assert before.layered_bands is False and before.layered_climb_cost == 1.0, name
+        assert before.map_speed_rise is None, name
     s39 = load_expert_config("default_s39")
     changed = {f.name for f in dataclasses.fields(s39) if getattr(s39, f.name) != getattr(default, f.name)}
     assert changed == S40_KEYS

@@ -120,8 +120,13 @@ def test_flies_toward_a_free_route():
     state = np.zeros(15, np.float32)
     state[12] = 1.0
     state[0], state[3], state[10] = 1.0, 8.0, 1.5
-    result = expert.plan(depth, state, ExpertMemory())
-    assert result.mode in ("route", "map") and result.action[0] > 0.9 and abs(result.action[3]) < 0.05
+    memory = ExpertMemory()
+    results = [expert.plan(depth, state, memory) for _ in range(6)]
+    # From hover the speed command rises by map_speed_rise (0.2) a frame, then holds full speed.
+    assert [r.mode for r in results] == ["map"] * 6
+    assert results[0].action[0] == pytest.approx(0.2, abs=1e-3)
+    result = results[-1]
+    assert result.action[0] > 0.9 and abs(result.action[3]) < 0.05
     env.close()
 
 
@@ -348,9 +353,10 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
-#: The default preset as it was before session 40 (its layered search off: configs/expert/default_s39.yaml as
-#: overrides), for the closed-loop tests of mechanisms whose failure without them the layered search rescues.
-BEFORE_S40: dict[str, Any] = {"layered_bands": False}
+#: The default preset as it was before session 40 (its layered search and speed-rise limit off:
+#: configs/expert/default_s39.yaml as overrides), for the closed-loop tests of mechanisms whose failure without
+#: them the layered search rescues, or whose worlds the slower speed rise flies differently.
+BEFORE_S40: dict[str, Any] = {"layered_bands": False, "map_speed_rise": None}
 #: The default preset as it was before session 39 (its two keys off: configs/expert/default_s38.yaml as
 #: overrides), for the closed-loop tests of the mechanisms that session 39's keys also touch in their worlds.
 BEFORE_S39: dict[str, Any] = {"unclear_bands_after": None, "retreat_heights_in_place": False, **BEFORE_S40}
@@ -685,11 +691,12 @@ def test_over_low_clutter_the_copter_plans_on_in_its_own_band():
     at 16 m, the target 3 m ahead is out of reach in every band. The partial path toward it was planned in
     the nominal band only, where the copter's own cell lies over a box: no path at all, so it braked, backed
     off and came back again and again. With ``partial_in_current_band`` (the default preset since session
-    12) the partial path is planned in the band it flies in, and it reaches the corridor's end."""
+    12) the partial path is planned in the band it flies in, and it reaches the corridor's end. Both runs
+    without session 40's keys (BEFORE_S40), with which it gets there also without the partial path."""
     assert load_expert_config("default").partial_in_current_band is True
-    on, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0")
+    on, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0", **BEFORE_S40)
     assert on["is_success"] and not on["collision"] and steps < 400
-    off, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0", partial_in_current_band=False)
+    off, steps = _fly_episode(1_500_045, 450, "falter_gym/Corridor-v0", partial_in_current_band=False, **BEFORE_S40)
     assert not off["is_success"] and steps == 450
 
 
@@ -720,6 +727,27 @@ def test_a_path_across_the_bands_leaves_a_hanging_box_sideways_and_climbs_over_t
     assert not on["collision"] and on["position"][0] > 11.0
     off, _ = _fly_episode(1_500_137, 250, "falter_gym/Corridor-v0", **BEFORE_S40)
     assert not off["collision"] and not off["is_success"] and off["position"][0] < 9.0
+
+
+def test_the_map_paths_speed_command_rises_by_at_most_map_speed_rise_a_frame():
+    """Rooms-v0 validation world 1.5 x 10^6 + 410 (session 39: beside a wall the map path's first vertices moved
+    and the forward command jumped from +0.01 to +0.75 in one frame). With ``map_speed_rise`` (0.2, the default
+    since session 40) no map-path frame's horizontal command exceeds the last frame's by more than 0.2 (a
+    frame of another mode counts as 0); without it such jumps occur. Falling is never limited."""
+    assert load_expert_config("default").map_speed_rise == 0.2
+
+    def rises(**overrides: Any) -> tuple[float, float]:
+        env = gym.make("falter_gym/Rooms-v0")
+        trace, _ = trace_episode(env, FalterExpert.from_env(env, load_expert_config("default", **overrides)), 1_500_410)
+        env.close()
+        speeds = [float(np.hypot(*s.action[:2])) if s.mode == "map" else 0.0 for s in trace]
+        steps = np.diff(speeds)
+        return float(steps.max()), float(steps.min())
+
+    up, down = rises()
+    assert up <= 0.2 + 1e-6 and down < -0.5  # (a brake drops it at once)
+    up_free, _ = rises(map_speed_rise=None)
+    assert up_free > 0.5
 
 
 class _HoldHeight:

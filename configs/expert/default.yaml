@@ -88,3 +88,9 @@ retreat_heights_in_place: true
 # 78 %) and Rooms-v0 validation 1.5*10^6 + 400..1199 (0.917 / 0.051 / 0.031 -> 0.924 / 0.049 / 0.028). README.
 layered_bands: true
 layered_climb_cost: 0.5
+# Session 40: the map path's horizontal speed command rises by at most 0.2 of max_speed a frame (it falls at
+# once): where the path's first vertices moved beside a wall the command jumped (+0.01 to +0.75 in one frame,
+# Rooms-v0 world 1.5*10^6 + 410), the copter tilted toward the wall, and most map-path contacts came at 0.39-0.40 m
+# from it, inside the planned margin. Tuned on the same worlds (Corridor-v0 0.637 / 0.187 / 0.177 -> 0.647 /
+# 0.103 / 0.250, flown 78 % -> 79 %; Rooms-v0 0.924 / 0.049 / 0.028 -> 0.924 / 0.035 / 0.041). README.
+map_speed_rise: 0.2

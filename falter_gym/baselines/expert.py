@@ -250,6 +250,14 @@ class ExpertConfig:
     astar_margin: float = param(0.25, "3D A* depth clearance of a node [m]", low=0.0)
     lookahead: float = param(1.2, "steer toward the path point this far ahead [m]", low=0.5, high=3.0)
     cruise: float = param(1.0, "speed at full free space, fraction of max_speed", low=0.05, high=1.0)
+    map_speed_rise: float | None = param(
+        None,
+        "the mapping planner's horizontal speed command rises by at most this much a frame, fraction of "
+        "max_speed (it falls at once; None: no limit): a path that shifts beside a wall does not jump the "
+        "command, and the copter's tilt with it",
+        low=0.01,
+        high=1.0,
+    )
     min_speed: float = param(0.3, "speed at the smallest far level, fraction of cruise", low=0.0, high=1.0)
     lateral_fraction: float = param(
         0.25, "share of the path direction flown sideways (the rest by yawing)", low=0.0, high=1.0
@@ -365,6 +373,9 @@ class ExpertMemory:
     """Retreats made to observe a gap under/over an obstacle (``probe_retreats``)."""
     frozen: int = 0
     """Map-planner frames without a path since it last flew with a normal margin (``squeeze_after``)."""
+    map_speed: float = 0.0
+    """The last frame's horizontal speed command of the mapping planner, fraction of max_speed (0 after any
+    other mode's frame; ``map_speed_rise``)."""
     looks: int = 0
     """Height changes made to look through an unobserved gap (``look_changes``)."""
     look_height: float | None = None
@@ -913,6 +924,7 @@ class FalterExpert:
         wp, goal, height = np.asarray(state[_WP], float), np.asarray(state[_GOAL], float), float(state[_HEIGHT])
         goal_dist = float(np.hypot(goal[0], goal[1]))
         p, binary, pts = self._update_memory(depth, state, memory)
+        last_speed, memory.map_speed = memory.map_speed, 0.0  # (kept only by a map-path frame, below)
         omap = memory.obstacles
         assert omap is not None
         if c.retreat_into_seen and memory.stuck >= c.stuck_frames:
@@ -1126,6 +1138,9 @@ class FalterExpert:
         speed = min(speed, max(0.15, goal_dist / 2.0), max(0.15, _norm(d_xy) * 1.5))
         if abs(dz) > tolerance:  # height_slowdown: tolerance < |dz| <= stop_at here, slower the further off
             speed *= (stop_at - abs(dz)) / (stop_at - tolerance)
+        if c.map_speed_rise is not None:
+            speed = min(speed, last_speed + c.map_speed_rise)
+        memory.map_speed = speed
         horiz = d_xy / max(_norm(d_xy), 1e-6)
         up = c.vertical_gain * dz / cam.max_speed
         yaw = c.yaw_gain * bearing / cam.max_yaw_rate
