@@ -1522,8 +1522,8 @@ class FalterExpert:
         in now and its waypoints ``(K, 2)`` [m] up to the cell where the height changes next (from ``p``
         itself when the height changes first, followed by the path on in the new band), or None when no
         such path reaches the target cell (within 1.5 cells, as ``require_goal``) or when the path found
-        stays in the copter's own band (that band's own search decides on those: a second opinion on its
-        goal cell made the two flip from frame to frame, Rooms-v0 world 1.5*10^6 + 74).
+        stays in the copter's own band (that band's own search decides on those: such a path differs from
+        it only by its goal cell, the nearest cell free in any band instead of in this one).
 
         Every band is one layer of :func:`gridsearch.layered_astar`, the bands ordered by height: its
         cells blocked as in :meth:`_band_path` (mapped obstacles grown by the copter's radius plus
