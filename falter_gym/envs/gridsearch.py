@@ -53,6 +53,38 @@ def _swap(f, g, key, i, j):  # type: ignore[no-untyped-def]
 
 
 @_jit
+def _sift_down(hf, hg, hkey, n):  # type: ignore[no-untyped-def]
+    """Pop the heap's root: move entry ``n`` (the last, ``n`` entries remaining) to the root and sift it down."""
+    if n > 0:
+        hf[0], hg[0], hkey[0] = hf[n], hg[n], hkey[n]
+        i = 0
+        while True:
+            left = 2 * i + 1
+            if left >= n:
+                break
+            best = left
+            if left + 1 < n and _less(hf, hg, hkey, left + 1, left):
+                best = left + 1
+            if _less(hf, hg, hkey, best, i):
+                _swap(hf, hg, hkey, best, i)
+                i = best
+            else:
+                break
+
+
+@_jit
+def _sift_up(hf, hg, hkey, j):  # type: ignore[no-untyped-def]
+    """Push: sift the new entry ``j`` (the last) up to its place."""
+    while j > 0:
+        p = (j - 1) // 2
+        if _less(hf, hg, hkey, j, p):
+            _swap(hf, hg, hkey, j, p)
+            j = p
+        else:
+            break
+
+
+@_jit
 def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed, hf, hg, hkey):  # type: ignore[no-untyped-def]
     """A* on the grid padded by one blocked cell on every side (so that no neighbour needs a bounds
     check: an off-grid neighbour is a blocked one, as the reference treats it). Cells are flat indices
@@ -78,21 +110,7 @@ def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed
     while n > 0:
         g_cur, cur = hg[0], hkey[0]
         n -= 1
-        if n > 0:  # pop: move the last entry to the root and sift it down
-            hf[0], hg[0], hkey[0] = hf[n], hg[n], hkey[n]
-            i = 0
-            while True:
-                left = 2 * i + 1
-                if left >= n:
-                    break
-                best = left
-                if left + 1 < n and _less(hf, hg, hkey, left + 1, left):
-                    best = left + 1
-                if _less(hf, hg, hkey, best, i):
-                    _swap(hf, hg, hkey, best, i)
-                    i = best
-                else:
-                    break
+        _sift_down(hf, hg, hkey, n)
         if closed[cur]:
             continue
         closed[cur] = True
@@ -119,18 +137,11 @@ def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed
                 g[nxt] = g_new
                 parent[nxt] = cur
                 nr, nc = nxt // width, nxt % width
-                j = n
-                hf[j] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
-                hg[j] = g_new
-                hkey[j] = nxt
+                hf[n] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
+                hg[n] = g_new
+                hkey[n] = nxt
+                _sift_up(hf, hg, hkey, n)
                 n += 1
-                while j > 0:
-                    p = (j - 1) // 2
-                    if _less(hf, hg, hkey, j, p):
-                        _swap(hf, hg, hkey, j, p)
-                        j = p
-                    else:
-                        break
     return np.empty(0, dtype=np.int64)
 
 
@@ -158,21 +169,7 @@ def _nb_layered_astar(
     while n > 0:
         g_cur, cur = hg[0], hkey[0]
         n -= 1
-        if n > 0:
-            hf[0], hg[0], hkey[0] = hf[n], hg[n], hkey[n]
-            i = 0
-            while True:
-                left = 2 * i + 1
-                if left >= n:
-                    break
-                best = left
-                if left + 1 < n and _less(hf, hg, hkey, left + 1, left):
-                    best = left + 1
-                if _less(hf, hg, hkey, best, i):
-                    _swap(hf, hg, hkey, best, i)
-                    i = best
-                else:
-                    break
+        _sift_down(hf, hg, hkey, n)
         if closed[cur]:
             continue
         closed[cur] = True
@@ -211,18 +208,11 @@ def _nb_layered_astar(
                 parent[nxt] = cur
                 np_ = nxt % plane
                 nr, nc = np_ // width, np_ % width
-                j = n
-                hf[j] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
-                hg[j] = g_new
-                hkey[j] = nxt
+                hf[n] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
+                hg[n] = g_new
+                hkey[n] = nxt
+                _sift_up(hf, hg, hkey, n)
                 n += 1
-                while j > 0:
-                    p = (j - 1) // 2
-                    if _less(hf, hg, hkey, j, p):
-                        _swap(hf, hg, hkey, j, p)
-                        j = p
-                    else:
-                        break
     return np.empty(0, dtype=np.int64)
 
 
