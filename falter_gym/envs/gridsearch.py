@@ -73,8 +73,9 @@ def _sift_down(hf, hg, hkey, n):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _sift_up(hf, hg, hkey, j):  # type: ignore[no-untyped-def]
-    """Push: sift the new entry ``j`` (the last) up to its place."""
+def _push(hf, hg, hkey, j, f, g, key):  # type: ignore[no-untyped-def]
+    """Push entry ``(f, g, key)`` as the heap's ``j``-th (its new last) and sift it up to its place."""
+    hf[j], hg[j], hkey[j] = f, g, key
     while j > 0:
         p = (j - 1) // 2
         if _less(hf, hg, hkey, j, p):
@@ -82,6 +83,32 @@ def _sift_up(hf, hg, hkey, j):  # type: ignore[no-untyped-def]
             j = p
         else:
             break
+
+
+@_jit
+def _start_search(g, parent, closed, hf, hg, hkey, start, h):  # type: ignore[no-untyped-def]
+    """Reset the work buffers and put ``start`` (heuristic ``h``) on the heap as its only entry."""
+    g[:] = np.inf
+    parent[:] = -1
+    closed[:] = False
+    g[start] = 0.0
+    hf[0], hg[0], hkey[0] = h, 0.0, start
+
+
+@_jit
+def _trace_back(parent, start, cur):  # type: ignore[no-untyped-def]
+    """The flat cells from ``start`` to ``cur`` along ``parent``."""
+    length = 1
+    k = cur
+    while k != start:
+        k = parent[k]
+        length += 1
+    out = np.empty(length, dtype=np.int64)
+    k = cur
+    for m in range(length - 1, -1, -1):
+        out[m] = k
+        k = parent[k]
+    return out
 
 
 @_jit
@@ -97,15 +124,9 @@ def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed
     (``8 * cells + 1`` entries) are work buffers the caller keeps between calls.
     """
     sqrt2 = np.sqrt(2.0)
-    g[:] = np.inf
-    parent[:] = -1
-    closed[:] = False
     sr, sc = start // width, start % width
     gr, gc = goal // width, goal % width
-    g[start] = 0.0
-    hf[0] = np.sqrt(float((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc)))
-    hg[0] = 0.0
-    hkey[0] = start
+    _start_search(g, parent, closed, hf, hg, hkey, start, np.sqrt(float((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc))))
     n = 1
     while n > 0:
         g_cur, cur = hg[0], hkey[0]
@@ -115,17 +136,7 @@ def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed
             continue
         closed[cur] = True
         if cur == goal:
-            length = 1
-            k = cur
-            while k != start:
-                k = parent[k]
-                length += 1
-            out = np.empty(length, dtype=np.int64)
-            k = cur
-            for m in range(length - 1, -1, -1):
-                out[m] = k
-                k = parent[k]
-            return out
+            return _trace_back(parent, start, cur)
         for k in range(8):
             nxt = cur + steps[k]
             if blocked[nxt] or closed[nxt]:
@@ -137,10 +148,9 @@ def _nb_astar(blocked, width, start, goal, steps, vert, horiz, g, parent, closed
                 g[nxt] = g_new
                 parent[nxt] = cur
                 nr, nc = nxt // width, nxt % width
-                hf[n] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
-                hg[n] = g_new
-                hkey[n] = nxt
-                _sift_up(hf, hg, hkey, n)
+                _push(
+                    hf, hg, hkey, n, g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc))), g_new, nxt
+                )
                 n += 1
     return np.empty(0, dtype=np.int64)
 
@@ -155,16 +165,10 @@ def _nb_layered_astar(
     nodes as the reference's ``(layer, row, col)`` tuples."""
     sqrt2 = np.sqrt(2.0)
     layers = blocked.shape[0] // plane
-    g[:] = np.inf
-    parent[:] = -1
-    closed[:] = False
     sp = start % plane
     sr, sc = sp // width, sp % width
     gr, gc = goal // width, goal % width
-    g[start] = 0.0
-    hf[0] = np.sqrt(float((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc)))
-    hg[0] = 0.0
-    hkey[0] = start
+    _start_search(g, parent, closed, hf, hg, hkey, start, np.sqrt(float((sr - gr) * (sr - gr) + (sc - gc) * (sc - gc))))
     n = 1
     while n > 0:
         g_cur, cur = hg[0], hkey[0]
@@ -174,17 +178,7 @@ def _nb_layered_astar(
             continue
         closed[cur] = True
         if cur % plane == goal:
-            length = 1
-            k = cur
-            while k != start:
-                k = parent[k]
-                length += 1
-            out = np.empty(length, dtype=np.int64)
-            k = cur
-            for m in range(length - 1, -1, -1):
-                out[m] = k
-                k = parent[k]
-            return out
+            return _trace_back(parent, start, cur)
         lay = cur // plane
         for k in range(10):
             if k < 8:
@@ -208,10 +202,9 @@ def _nb_layered_astar(
                 parent[nxt] = cur
                 np_ = nxt % plane
                 nr, nc = np_ // width, np_ % width
-                hf[n] = g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc)))
-                hg[n] = g_new
-                hkey[n] = nxt
-                _sift_up(hf, hg, hkey, n)
+                _push(
+                    hf, hg, hkey, n, g_new + np.sqrt(float((nr - gr) * (nr - gr) + (nc - gc) * (nc - gc))), g_new, nxt
+                )
                 n += 1
     return np.empty(0, dtype=np.int64)
 
