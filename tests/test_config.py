@@ -37,6 +37,9 @@ S39_KEYS = {"unclear_bands_after", "retreat_heights_in_place"}
 #: Session 40's keys that the default sets (the layered search, the speed-rise limit), off in every preset that
 #: extends default_s38 or default_s39.
 S40_KEYS = {"layered_bands", "layered_climb_cost", "map_speed_rise"}
+#: Session 41's key that the default sets (the growth of the unobserved cells beside the map path), off in every
+#: preset that extends default_s38, default_s39 or default_s40.
+S41_KEYS = {"hidden_radius"}
 
 
 def test_session39_keys_are_on_in_the_default_and_off_in_the_teachers():
@@ -60,20 +63,35 @@ def test_session40_keys_are_on_in_the_default_and_off_before_it():
         assert before.map_speed_rise is None, name
     s39 = load_expert_config("default_s39")
     changed = {f.name for f in dataclasses.fields(s39) if getattr(s39, f.name) != getattr(default, f.name)}
-    assert changed == S40_KEYS
+    assert changed == S40_KEYS | S41_KEYS
+
+
+def test_session41_key_is_on_in_the_default_and_off_before_it():
+    default = load_expert_config("default")
+    assert default.hidden_radius == 0.5 and default.peek_frames == 15
+    fields = {f.name: f.default for f in dataclasses.fields(default)}
+    assert fields["hidden_radius"] is None
+    for name in ("default_s38", "default_s39", "default_s40", "teacher", "teacher_nominal", "teacher_smooth"):
+        assert load_expert_config(name).hidden_radius is None, name
+    s40 = load_expert_config("default_s40")
+    changed = {f.name for f in dataclasses.fields(s40) if getattr(s40, f.name) != getattr(default, f.name)}
+    assert changed == S41_KEYS
 
 
 def test_teacher_preset_is_default_with_a_wider_height_tolerance():
     teacher, default = load_expert_config("teacher"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
-    assert changed == {"height_tolerance"} | S39_KEYS | S40_KEYS
+    assert changed == {"height_tolerance"} | S39_KEYS | S40_KEYS | S41_KEYS
     assert teacher.height_tolerance == 0.3 > default.height_tolerance
 
 
 def test_teacher_nominal_preset_widens_the_tolerance_in_the_nominal_band_only():
     teacher, default = load_expert_config("teacher_nominal"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
-    assert changed == {"nominal_height_tolerance"} | S39_KEYS | S40_KEYS and default.nominal_height_tolerance is None
+    assert (
+        changed == {"nominal_height_tolerance"} | S39_KEYS | S40_KEYS | S41_KEYS
+        and default.nominal_height_tolerance is None
+    )
     assert teacher.nominal_height_tolerance == load_expert_config("teacher").height_tolerance == 0.3
 
 

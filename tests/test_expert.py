@@ -15,6 +15,12 @@ from falter_gym.baselines.expert import ExpertMemory
 from falter_gym.baselines.trace import TraceStep, trace_episode
 from falter_gym.config import ConfigError
 
+#: The default preset as it was before session 41 (its growth of the unobserved cells beside the map path off:
+#: configs/expert/default_s40.yaml as overrides), for the tests of other mechanisms whose hand-made frames or
+#: worlds the turn in place toward unobserved cells (``peek``) flies differently, and for the teachers' labels
+#: (the DAgger teachers extend default_s38, without it).
+BEFORE_S41: dict[str, Any] = {"hidden_radius": None}
+
 #: A 14 m x 3 m corridor (cells of 0.5 m) with one pillar on the straight line from start to goal.
 PILLAR_CORRIDOR = "\n".join(
     ["#" * 30]
@@ -114,8 +120,10 @@ def test_brakes_when_the_view_is_blocked():
 
 
 def test_flies_toward_a_free_route():
+    """Without session 41's growth of the unobserved cells (BEFORE_S41), which closes the view cone's throat
+    ~1.1 m ahead of a copter whose surroundings are unobserved, so that it first turns in place to look."""
     env = gym.make("falter_gym/Rooms-v0").unwrapped
-    expert = FalterExpert.from_env(env)
+    expert = FalterExpert.from_env(env, load_expert_config("default", **BEFORE_S41))
     depth = np.full((1, 48, 64), 255, np.uint8)  # nothing within 3 m
     state = np.zeros(15, np.float32)
     state[12] = 1.0
@@ -221,7 +229,9 @@ def test_a_finer_memory_keeps_walls_gap_free_and_plans_out_of_its_start(resoluti
     covered = (walls[:, None, :] + np.stack(np.meshgrid(sub, sub), -1).reshape(-1, 2)[None]).reshape(-1, 2)
     cells = omap.to_cell(covered - start)
     assert omap.known[cells[:, 0], cells[:, 1]].all()
-    assert result.mode != "brake"  # open floor ahead of the start of this world: a map path at once
+    # Open floor ahead of the start of this world: a map path at once, or (session 41) a turn in place to look
+    # at the unobserved cells beside it, which the planner only takes when that path exists.
+    assert result.mode != "brake" or result.extra.get("why") == "peek"
     env.close()
 
 
@@ -311,11 +321,12 @@ def test_vertical_decision_judges_the_obstacle_not_the_walls_and_asks_to_back_of
 
 def test_blind_climb_needs_distance_from_obstacles_mapped_above():
     """The copter's own cell in a band above it is never seen (the camera cannot look up). It counts as
-    free for a climb in place, unless an obstacle is mapped in that band within climb_blind_distance."""
+    free for a climb in place, unless an obstacle is mapped in that band within climb_blind_distance. (Without
+    session 41's growth of the far unobserved cells, BEFORE_S41, which reaches into the ring of this disc.)"""
     from falter_gym.baselines.expert import _FrameCache
 
     env = gym.make("falter_gym/Rooms-v0")
-    expert = FalterExpert.from_env(env)
+    expert = FalterExpert.from_env(env, load_expert_config("default", **BEFORE_S41))
     omap = _memory_map()
     own = expert._cone_geometry(71)[2]
     _, _, hidden = expert._band_view(omap, 0, np.zeros(2), 35, 0.0, _FrameCache(), own_seen=True)
@@ -353,10 +364,10 @@ def test_min_depth_pixels_through_a_known_wall_stay_out_of_the_memory(skip: bool
     env.close()
 
 
-#: The default preset as it was before session 40 (its layered search and speed-rise limit off:
-#: configs/expert/default_s39.yaml as overrides), for the closed-loop tests of mechanisms whose failure without
+#: The default preset as it was before session 40 (its layered search and speed-rise limit off, and session 41's
+#: hidden_radius: configs/expert/default_s39.yaml as overrides), for the closed-loop tests of mechanisms whose failure without
 #: them the layered search rescues, or whose worlds the slower speed rise flies differently.
-BEFORE_S40: dict[str, Any] = {"layered_bands": False, "map_speed_rise": None}
+BEFORE_S40: dict[str, Any] = {"layered_bands": False, "map_speed_rise": None, "hidden_radius": None}
 #: The default preset as it was before session 39 (its two keys off: configs/expert/default_s38.yaml as
 #: overrides), for the closed-loop tests of the mechanisms that session 39's keys also touch in their worlds.
 BEFORE_S39: dict[str, Any] = {"unclear_bands_after": None, "retreat_heights_in_place": False, **BEFORE_S40}
@@ -529,10 +540,11 @@ def test_path_clearance_follows_the_path_round_its_corners():
 def test_the_tube_check_along_the_path_passes_a_corner_the_straight_tube_brakes_at():
     """Validation world 1.5 x 10^6 + 328: with the current frame's tube check along the straight line to
     the next path vertex (extended to 2.2 m), the wall beyond the path's corners brakes the copter again
-    and again (it timed out at 1500 steps); along the path's own segments it reaches the goal."""
-    along, steps = _fly_episode(1_500_328, 300)
+    and again (it timed out at 1500 steps); along the path's own segments it reaches the goal. Both runs
+    without session 41's key (BEFORE_S41), which flies this world differently."""
+    along, steps = _fly_episode(1_500_328, 300, **BEFORE_S41)
     assert along["is_success"] and not along["collision"] and steps < 250
-    straight, steps = _fly_episode(1_500_328, 300, tube_follows_path=False)
+    straight, steps = _fly_episode(1_500_328, 300, tube_follows_path=False, **BEFORE_S41)
     assert not straight["is_success"] and not straight["collision"] and steps == 300
 
 
@@ -721,9 +733,11 @@ def test_a_path_across_the_bands_leaves_a_hanging_box_sideways_and_climbs_over_t
     where it is (under the box). No band alone reaches the target, so without the layered search it braked,
     backed off along its trail and came back until the limit, never beyond x = 9 m in 250 steps. With
     ``layered_bands`` (the default since session 40) one search across the bands moves it out from under the
-    box, climbs to the nominal band there and flies over the table: beyond x = 11 m within 250 steps."""
+    box, climbs to the nominal band there and flies over the table: beyond x = 11 m within 250 steps. Both
+    runs without session 41's key (BEFORE_S41), with which the copter turns in place to look three times before
+    the first hanging box and is not past x = 4 m at the limit."""
     assert load_expert_config("default").layered_bands is True
-    on, _ = _fly_episode(1_500_137, 250, "falter_gym/Corridor-v0")
+    on, _ = _fly_episode(1_500_137, 250, "falter_gym/Corridor-v0", **BEFORE_S41)
     assert not on["collision"] and on["position"][0] > 11.0
     off, _ = _fly_episode(1_500_137, 250, "falter_gym/Corridor-v0", **BEFORE_S40)
     assert not off["collision"] and not off["is_success"] and off["position"][0] < 9.0
@@ -750,6 +764,34 @@ def test_the_map_paths_speed_command_rises_by_at_most_map_speed_rise_a_frame():
     assert up_free > 0.5
 
 
+def test_unobserved_cells_beside_the_path_are_looked_at_before_the_copter_passes_them():
+    """Rooms-v0 validation world 1.5 x 10^6 + 2826 (session 41): the map path turns right round a corner past a
+    pillar (centre (6.59, 4.70) m, radius 0.17 m) that the camera, looking along the path, never had in view.
+    Without ``hidden_radius`` the unobserved cells block only themselves, the path passes beside them and the
+    copter's body hits the pillar within 50 steps. With it (0.5 m, the default since session 41) the growth
+    closes that path, the copter brakes and turns in place toward the unobserved cells (mode ``brake``, why
+    ``peek``: no horizontal command), sees the pillar, and flies on past it without contact."""
+    assert load_expert_config("default").hidden_radius == 0.5
+
+    def fly(**overrides: Any) -> tuple[list[TraceStep], dict]:
+        env = gym.make("falter_gym/Rooms-v0", max_episode_steps=120)
+        trace, info = trace_episode(
+            env, FalterExpert.from_env(env, load_expert_config("default", **overrides)), 1_502_826
+        )
+        env.close()
+        return trace, info
+
+    trace, info = fly()
+    assert not info["collision"] and len(trace) == 120
+    peeks = [s for s in trace if s.extra.get("why") == "peek"]
+    turned = [s for s in peeks if 25 <= s.step <= 50]
+    assert len(turned) >= 10 and all(s.mode == "brake" and s.action[:2] == (0.0, 0.0) for s in peeks)
+    assert turned[0].yaw_deg - turned[-1].yaw_deg > 30  # turned right, toward the pillar
+    blind, info = fly(hidden_radius=None)
+    assert info["collision"] and len(blind) < 60 and not any(s.extra.get("why") == "peek" for s in blind)
+    assert np.hypot(blind[-1].position[0] - 6.59, blind[-1].position[1] - 4.70) < 0.17 + 0.38 + 0.05
+
+
 class _HoldHeight:
     """A learner stand-in (SB3's ``predict``) that only changes height, to ``height`` [m], and then hovers."""
 
@@ -762,10 +804,11 @@ class _HoldHeight:
 
 
 def _labels_at(map_text: str, height: float, steps: int, **expert_overrides: Any) -> list[TraceStep]:
-    """The default expert's (with ``expert_overrides``) decisions on the states of a copter that goes to
-    ``height`` and hovers there, from the step it is within 0.02 m of it, ``steps`` of them."""
+    """The default expert's (with ``expert_overrides``; without session 41's key, as the DAgger teachers)
+    decisions on the states of a copter that goes to ``height`` and hovers there, from the step it is within
+    0.02 m of it, ``steps`` of them."""
     env = gym.make("falter_gym/Rooms-v0", scenario="map", map_text=map_text, map_cell_size=0.5, max_episode_steps=80)
-    expert = FalterExpert.from_env(env, load_expert_config("default", **expert_overrides))
+    expert = FalterExpert.from_env(env, load_expert_config("default", **{**BEFORE_S41, **expert_overrides}))
     trace, _ = trace_episode(env, expert, 0, policy=_HoldHeight(height))
     env.close()
     return [s for s in trace if abs(s.position[2] - height) < 0.02][:steps]

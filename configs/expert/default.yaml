@@ -94,3 +94,14 @@ layered_climb_cost: 0.5
 # from it, inside the planned margin. Tuned on the same worlds (Corridor-v0 0.637 / 0.187 / 0.177 -> 0.647 /
 # 0.103 / 0.250, flown 78 % -> 79 %; Rooms-v0 0.924 / 0.049 / 0.028 -> 0.924 / 0.035 / 0.041). README.
 map_speed_rise: 0.2
+# Session 41: never-observed cells out of the camera's view cone close the map path within 0.5 m of them
+# (beyond the copter's own disc; before, they blocked only themselves, and the copter's 0.38 m body swept
+# unobserved space beside a path that passed next to it: a third of the contacts of Rooms-v0 validation
+# 1.5*10^6 + 2000..2999 were pillars beside the path, never in view; world 1.5*10^6 + 2826). Where only that
+# growth closes the way, the copter turns in place toward the unobserved cell nearest the first point it
+# closes, for at most 15 frames in a row, then flies the path as before. Tuned on Rooms-v0 validation
+# 1.5*10^6 + 2000..2999 (0.911 / 0.053 / 0.036 -> 0.941 / 0.022 / 0.037, SPL 0.795 -> 0.823); confirmed on
+# 1.5*10^6 + 400..1199 (0.924 / 0.035 / 0.041 -> 0.940 / 0.028 / 0.033); Corridor-v0 validation 0..299 0.647 /
+# 0.103 / 0.250 -> 0.597 / 0.107 / 0.297, flown 79 % -> 78 %. README.
+hidden_radius: 0.5
+peek_frames: 15

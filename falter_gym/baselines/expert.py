@@ -142,6 +142,19 @@ class ExpertConfig:
         low=0.0,
     )
     known_space_only: bool = param(True, "plan only through floor cells the camera has looked through")
+    peek_frames: int = param(
+        15,
+        "with hidden_radius: frames in a row the copter turns in place toward the unobserved cells that "
+        "block its path only by that radius, before it flies the path they block only themselves from",
+        low=0,
+    )
+    hidden_radius: float | None = param(
+        None,
+        "with known_space_only: never-observed cells out of the camera's view cone keep the map path this "
+        "far away [m] where they lie beyond the copter's own disc by more than this radius (None: they block "
+        "only themselves): the copter's body does not sweep unobserved space beside it",
+        low=0.0,
+    )
     prefer_reachable_band: bool = param(
         True,
         "change height when the target is blocked at cruise height "
@@ -376,6 +389,8 @@ class ExpertMemory:
     map_speed: float = 0.0
     """The last frame's horizontal speed command of the mapping planner, fraction of max_speed (0 after any
     other mode's frame; ``map_speed_rise``)."""
+    peeks: int = 0
+    """Frames in a row turned in place to look at unobserved cells beside the path (``peek_frames``)."""
     looks: int = 0
     """Height changes made to look through an unobserved gap (``look_changes``)."""
     look_height: float | None = None
@@ -451,6 +466,8 @@ class _FrameCache:
     """:func:`gridsearch.components` of the frame's (read-only, cached) grids, by ``id``."""
     transits: dict[int, np.ndarray] = field(default_factory=dict)
     """Per band: the window's cells where the layered search may change height (``_layered_path``)."""
+    grow_hidden: bool = True
+    """The hidden cells of the band views are grown by ``hidden_radius`` (where it is set)."""
 
     def connected(self, grid: np.ndarray, a: tuple[int, ...], b: tuple[int, ...]) -> bool:
         """False when no path joins cells ``a`` and ``b`` of the frame's ``grid`` (then ``astar`` finds
@@ -962,7 +979,6 @@ class FalterExpert:
         nominal = height + float(wp[2])
         res = c.map_resolution
         half = int(round(c.map_window / res))
-        best: tuple[float, int, np.ndarray, float] | None = None
         # Look further ahead than the route waypoint along its direction (while the goal is further), so
         # that obstacles are planned around early; fall back to the waypoint itself (route corners).
         ahead = wp_odom - p
@@ -989,65 +1005,91 @@ class FalterExpert:
         # (up to the free cell nearest the target).
         fallback = [0, memory.band] if c.partial_in_current_band and memory.band else [0]  # partial-path bands
         unclear_ok = c.unclear_bands_after is not None and memory.frozen >= c.unclear_bands_after
-        layered = False
-        for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
-            if not require and c.layered_bands:  # no band alone reaches the target: across the bands
-                leg = self._layered_leg(omap, p, height, targets, half, memory, frame)
-                if leg is not None:
-                    k, path_xy = leg
-                    best, layered = (0.0, k, path_xy, c.band_centres[k] if k else nominal), True
-                    break
-            for k in order if (require or not self.cfg.prefer_reachable_band) else fallback:
-                if k and k != memory.band and not clears[k] and not (require and unclear_ok):
-                    continue
-                path_xy = None
 
-                def search(target: np.ndarray, margin: float, k: int = k, require: bool = require) -> np.ndarray | None:
-                    prev = memory.path if (k == memory.band and margin == memory.margin) else None
-                    return self._band_path(
-                        omap,
-                        k,
-                        p,
-                        target,
-                        half,
-                        (cam.copter_width / 2.0 + margin) / res,
-                        prev,
-                        memory.side,
-                        require,
-                        memory.yaw,
-                        frame,
-                        squeeze=k == memory.band,
-                        climb=bool(k) and c.band_centres[k] > height,
-                        observed=c.observed_height_change and memory.frozen < self._observed_until,
-                    )
-
-                for i, target in enumerate(targets):
-                    ladder = (c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)
-                    if c.squeeze_margin is not None and memory.frozen >= c.squeeze_after:
-                        ladder = (*ladder, c.squeeze_margin)
-                    ladder = tuple(dict.fromkeys(ladder))  # each margin once
-                    if memory.path is not None and k == memory.band:  # keep the current detour's margin first
-                        ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
-                    for margin in ladder:
-                        path_xy = search(target, margin)
-                        if path_xy is not None:
-                            memory.margin = margin
-                            break
-                    if path_xy is not None and i + 1 < len(targets) and c.ahead_detour is not None:
-                        # The plan-ahead point extrapolates the waypoint's direction: where the route turns
-                        # at the waypoint it may lie behind a wall, reached only the long way round.
-                        alt = search(targets[-1], memory.margin)
-                        beyond = _norm(target - targets[-1])
-                        if alt is not None and _takes_long_way(p, path_xy, alt, beyond + c.ahead_detour):
-                            path_xy = alt
-                    if path_xy is not None:
+        def select(frame: _FrameCache) -> tuple[tuple[float, int, np.ndarray, float] | None, bool, bool]:
+            """The band (or layered) path of this frame's targets on ``frame``'s grids: ``(best, layered,
+            reachable)``, ``best`` None when no band has even a partial path."""
+            best: tuple[float, int, np.ndarray, float] | None = None
+            layered = False
+            for require in (True, False) if self.cfg.prefer_reachable_band else (False,):
+                if not require and c.layered_bands:  # no band alone reaches the target: across the bands
+                    leg = self._layered_leg(omap, p, height, targets, half, memory, frame)
+                    if leg is not None:
+                        k, path_xy = leg
+                        best, layered = (0.0, k, path_xy, c.band_centres[k] if k else nominal), True
                         break
-                if path_xy is not None:
-                    best = (0.0, k, path_xy, c.band_centres[k] if k else nominal)
+                for k in order if (require or not self.cfg.prefer_reachable_band) else fallback:
+                    if k and k != memory.band and not clears[k] and not (require and unclear_ok):
+                        continue
+                    path_xy = None
+
+                    def search(
+                        target: np.ndarray, margin: float, k: int = k, require: bool = require
+                    ) -> np.ndarray | None:
+                        prev = memory.path if (k == memory.band and margin == memory.margin) else None
+                        return self._band_path(
+                            omap,
+                            k,
+                            p,
+                            target,
+                            half,
+                            (cam.copter_width / 2.0 + margin) / res,
+                            prev,
+                            memory.side,
+                            require,
+                            memory.yaw,
+                            frame,
+                            squeeze=k == memory.band,
+                            climb=bool(k) and c.band_centres[k] > height,
+                            observed=c.observed_height_change and memory.frozen < self._observed_until,
+                        )
+
+                    for i, target in enumerate(targets):
+                        ladder = (c.map_margin, max(c.map_margin / 3.0, c.min_margin), c.min_margin)
+                        if c.squeeze_margin is not None and memory.frozen >= c.squeeze_after:
+                            ladder = (*ladder, c.squeeze_margin)
+                        ladder = tuple(dict.fromkeys(ladder))  # each margin once
+                        if memory.path is not None and k == memory.band:  # keep the current detour's margin first
+                            ladder = (memory.margin, *[m for m in ladder if m != memory.margin])
+                        for margin in ladder:
+                            path_xy = search(target, margin)
+                            if path_xy is not None:
+                                memory.margin = margin
+                                break
+                        if path_xy is not None and i + 1 < len(targets) and c.ahead_detour is not None:
+                            # The plan-ahead point extrapolates the waypoint's direction: where the route turns
+                            # at the waypoint it may lie behind a wall, reached only the long way round.
+                            alt = search(targets[-1], memory.margin)
+                            beyond = _norm(target - targets[-1])
+                            if alt is not None and _takes_long_way(p, path_xy, alt, beyond + c.ahead_detour):
+                                path_xy = alt
+                        if path_xy is not None:
+                            break
+                    if path_xy is not None:
+                        best = (0.0, k, path_xy, c.band_centres[k] if k else nominal)
+                        break
+                if best is not None:
                     break
-            if best is not None:
-                break
-        reachable = best is not None and (layered or require)
+            reachable = best is not None and (layered or require)
+            return best, layered, reachable
+
+        margin_before = memory.margin
+        best, layered, reachable = select(frame)
+        if c.hidden_radius and not reachable:  # blocked perhaps only by the grown unobserved cells
+            plain = _FrameCache(windows=frame.windows, cone=frame.cone, walls=frame.walls, grow_hidden=False)
+            memory.margin = margin_before
+            plain_best, plain_layered, plain_reachable = select(plain)
+            if plain_reachable and plain_best is not None and memory.peeks < c.peek_frames:
+                memory.peeks += 1
+                look_at = self._peek_at(omap, plain_best[1], plain_best[2], p, frame, plain)
+                if look_at is not None:
+                    memory.path = None
+                    return PlanResult(
+                        self._peek(look_at - p, height, memory), binary, mode="brake", extra={"why": "peek"}
+                    )
+            best, layered, reachable, frame = plain_best, plain_layered, plain_reachable, plain
+        elif reachable:
+            memory.peeks = 0
         if not reachable and unobserved and memory.looks < c.look_changes:
             # The gap under/over the obstacle in the way is unobserved: change height in place to the
             # band of that gap, where the camera looks straight through it (a descent sees under a hanging
@@ -1333,6 +1375,10 @@ class FalterExpert:
                 clutter &= ~self._known_window(omap, lo, occ.shape[0], frame)
             if not clutter.any():
                 hidden &= ~own
+        if c.hidden_radius and frame.grow_hidden:  # far hidden cells also close the cells near them
+            dist = self._cone_geometry(occ.shape[0])[3]
+            far = dist > self.camera.copter_width / 2.0 + c.hidden_radius + c.map_resolution
+            hidden = hidden | inflate(hidden & far, c.hidden_radius / c.map_resolution)
         return occ, lo, hidden
 
     def _window_index(self, size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -1721,6 +1767,48 @@ class FalterExpert:
         up = c.vertical_gain * (memory.look_height - height) / cam.max_speed
         yaw = c.yaw_gain * math.atan2(float(wp[1]), float(wp[0])) / cam.max_yaw_rate
         return np.clip(np.array([0.0, 0.0, up, yaw], dtype=np.float32), -1.0, 1.0)
+
+    def _peek_at(
+        self,
+        omap: ObstacleMap,
+        band: int,
+        path_xy: np.ndarray,
+        p: np.ndarray,
+        grown: _FrameCache,
+        plain: _FrameCache,
+    ) -> np.ndarray | None:
+        """Where to look before flying ``path_xy`` ``(K, 2)`` [m] (odometry) of ``band``, which only the
+        unobserved cells grown by ``hidden_radius`` block: the unobserved cell nearest the first point of the
+        path that the growth closes (the path's end when none does); None without both frames' views."""
+        c = self.cfg
+        views = grown.views.get(band), plain.views.get(band)
+        if views[0] is None or views[1] is None or views[0][2] is None or views[1][2] is None:
+            return None
+        lo, hidden = views[1][1], views[1][2]
+        closed = views[0][2] & ~hidden
+        top = hidden.shape[0]
+        pts = np.vstack([p[None], path_xy])
+        for a, b in zip(pts[:-1], pts[1:]):
+            n = max(1, int(math.ceil(_norm(b - a) / c.map_resolution)))
+            for t in np.linspace(0.0, 1.0, n + 1):
+                r, k = _window_cell(omap, a + t * (b - a), lo)
+                if not (0 <= r < top and 0 <= k < top) or not closed[r, k]:
+                    continue
+                reach = int(math.ceil(c.hidden_radius / c.map_resolution)) + 1 if c.hidden_radius else 1
+                r0, k0 = max(r - reach, 0), max(k - reach, 0)
+                near = np.argwhere(hidden[r0 : r + reach + 1, k0 : k + reach + 1])
+                if not len(near):
+                    return a + t * (b - a)
+                best = near[np.argmin(np.hypot(near[:, 0] + r0 - r, near[:, 1] + k0 - k))]
+                return omap.to_xy(np.asarray(best) + np.array([r0, k0]) + lo)
+        return pts[-1]
+
+    def _peek(self, toward: np.ndarray, height: float, memory: ExpertMemory) -> np.ndarray:
+        """Brake and turn in place toward ``toward`` (odometry offset from the copter [m]) at the current
+        height: the set-points of one frame of a peek at unobserved cells beside the path."""
+        c, cam = self.cfg, self.camera
+        bearing = _wrap(math.atan2(float(toward[1]), float(toward[0])) - memory.yaw)
+        return np.clip(np.array([0.0, 0.0, 0.0, c.yaw_gain * bearing / cam.max_yaw_rate], np.float32), -1.0, 1.0)
 
     def _retreat(self, p: np.ndarray, height: float, memory: ExpertMemory) -> np.ndarray | None:
         """Retreat along the own flown trail (known free space: the world is static), eating it up, without
