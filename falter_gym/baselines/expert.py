@@ -589,6 +589,7 @@ class FalterExpert:
         self._observed_until = self.cfg.observed_after or self.cfg.squeeze_after
         self._memory: list[ExpertMemory] = []
         self._cones: dict[int, tuple[np.ndarray, ...]] = {}
+        self._far: dict[int, np.ndarray] = {}  # per window size: cells beyond hidden_radius's reach of the own disc
         self._ring_index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._index: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.known_maps: Callable[[int], KnownMap] | None = None
@@ -1376,8 +1377,12 @@ class FalterExpert:
             if not clutter.any():
                 hidden &= ~own
         if c.hidden_radius and frame.grow_hidden:  # far hidden cells also close the cells near them
-            dist = self._cone_geometry(occ.shape[0])[3]
-            far = dist > self.camera.copter_width / 2.0 + c.hidden_radius + c.map_resolution
+            far = self._far.get(occ.shape[0])
+            if far is None:  # fixed per window size (the copter's cell is always the centre)
+                dist = self._cone_geometry(occ.shape[0])[3]
+                far = self._far[occ.shape[0]] = (
+                    dist > self.camera.copter_width / 2.0 + c.hidden_radius + c.map_resolution
+                )
             hidden = hidden | inflate(hidden & far, c.hidden_radius / c.map_resolution)
         return occ, lo, hidden
 
@@ -1787,6 +1792,8 @@ class FalterExpert:
         lo, hidden = views[1][1], views[1][2]
         closed = views[0][2] & ~hidden
         top = hidden.shape[0]
+        assert c.hidden_radius is not None  # (only hidden_radius closes cells the plain view leaves open)
+        reach = int(math.ceil(c.hidden_radius / c.map_resolution)) + 1  # [cells] around a closed path cell
         pts = np.vstack([p[None], path_xy])
         for a, b in zip(pts[:-1], pts[1:]):
             n = max(1, int(math.ceil(_norm(b - a) / c.map_resolution)))
@@ -1794,7 +1801,6 @@ class FalterExpert:
                 r, k = _window_cell(omap, a + t * (b - a), lo)
                 if not (0 <= r < top and 0 <= k < top) or not closed[r, k]:
                     continue
-                reach = int(math.ceil(c.hidden_radius / c.map_resolution)) + 1 if c.hidden_radius else 1
                 r0, k0 = max(r - reach, 0), max(k - reach, 0)
                 near = np.argwhere(hidden[r0 : r + reach + 1, k0 : k + reach + 1])
                 if not len(near):
