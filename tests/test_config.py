@@ -85,6 +85,14 @@ def test_teacher_preset_is_default_with_a_wider_height_tolerance():
     assert teacher.height_tolerance == 0.3 > default.height_tolerance
 
 
+def test_teacher_s41_preset_is_the_current_default_with_the_teachers_height_tolerance():
+    teacher, default = load_expert_config("teacher_s41"), load_expert_config("default")
+    changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
+    assert changed == {"height_tolerance"}
+    assert teacher.height_tolerance == load_expert_config("teacher").height_tolerance == 0.3
+    assert teacher.hidden_radius == default.hidden_radius is not None  # session 41's key stays on
+
+
 def test_teacher_nominal_preset_widens_the_tolerance_in_the_nominal_band_only():
     teacher, default = load_expert_config("teacher_nominal"), load_expert_config("default")
     changed = {f.name for f in dataclasses.fields(teacher) if getattr(teacher, f.name) != getattr(default, f.name)}
@@ -148,6 +156,14 @@ def test_dagger_teach_nominal_and_smooth_are_dagger_teach_with_their_teachers():
         run = load_run_config(ImitateConfig, f"dagger_teach_{name}", "agents")
         overrides = [f"name=dagger_teach_{name}", f"expert=teacher_{name}"]
         assert run == load_run_config(ImitateConfig, "dagger_teach", "agents", overrides)
+
+
+def test_dagger_teach_s41_is_dagger_teach_taught_by_teacher_s41():
+    from falter_gym.agents.config import ImitateConfig, load_run_config
+
+    run = load_run_config(ImitateConfig, "dagger_teach_s41", "agents")
+    overrides = ["name=dagger_teach_s41", "expert=teacher_s41"]
+    assert run == load_run_config(ImitateConfig, "dagger_teach", "agents", overrides)
 
 
 def test_dagger_teach_takeover_is_dagger_teach_with_the_takeover():
