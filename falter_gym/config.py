@@ -230,12 +230,22 @@ def load_preset(name_or_path: str | os.PathLike[str], group: str) -> dict[str, A
     return out
 
 
+def new_file_mode() -> int:
+    """The permission bits ``open()`` gives a new file under the process's umask (``0o666 & ~umask``):
+    :func:`tempfile.mkstemp` creates its files ``0o600``, which a rename would carry to the result."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename), with the
+    permissions of a plain ``open(path, "wb")`` (:func:`new_file_mode`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, new_file_mode())
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()

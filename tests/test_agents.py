@@ -233,6 +233,25 @@ def test_model_save_is_atomic(tmp_path: Path) -> None:
     assert not target.exists()
 
 
+def test_atomically_written_files_get_a_plain_files_permissions(tmp_path: Path) -> None:
+    """mkstemp's temporary files are 0o600; results, configs and datasets renamed from them must not be
+    unreadable to the user's group and others where a plain ``open()`` would let them read."""
+    import os
+
+    from falter_gym.config import atomic_write_text
+
+    old = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "results.json", "{}")
+        depth, state = np.zeros((1, 1, 4, 4), np.uint8), np.zeros((1, 2), np.float32)
+        data = Dataset(depth=depth, state=state, action=np.zeros((1, 4), np.float32), episode=np.zeros(1, np.int64))
+        data.save(tmp_path / "dataset.npz")
+    finally:
+        os.umask(old)
+    for name in ("results.json", "dataset.npz"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o644, name
+
+
 def test_evaluate_expert_and_model_share_one_code_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     model = train(train_cfg(tmp_path, total_timesteps=64, checkpoint_freq=0, ppo={"n_steps": 32, "batch_size": 32}))
     seen = []

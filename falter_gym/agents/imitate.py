@@ -72,7 +72,7 @@ from falter_gym.agents.selection import (
 )
 from falter_gym.agents.stacking import stack_dataset, stacked_space
 from falter_gym.agents.train import TRAIN_SEED_STRIDE, build_model, save_model, save_normalizer
-from falter_gym.config import atomic_write_text, save_yaml
+from falter_gym.config import atomic_write_text, new_file_mode, save_yaml
 from falter_gym.envs.primitives import body_gap
 
 DATASET_KEYS = ("depth", "state", "action", "episode")
@@ -119,6 +119,7 @@ class Dataset:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".npz")
+        os.fchmod(fd, new_file_mode())  # (mkstemp's 0o600 otherwise)
         os.close(fd)
         try:
             np.savez_compressed(tmp, **{k: getattr(self, k) for k in self._keys()})
