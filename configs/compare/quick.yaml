@@ -10,7 +10,7 @@ episodes: 6
 policies:
   - {name: expert, policy: expert}
   - {name: random, policy: random}
-  - {name: dagger teach, policy: models/dagger_teach/model.zip}   # shipped: models/README.md
+  - {name: dagger + ppo, policy: models/ppo_ft_anc41_420k/model.zip}   # shipped: models/README.md
 workers: 2
 videos: true
 trajectory_episodes: 2
