@@ -1,5 +1,5 @@
-# The agents issue's measured result with the current recipe (session 34): expert, random, BC, DAgger,
-# PPO from scratch and PPO fine-tuned from DAgger, every learned row trained on one host (session 34's),
+# The agents issue's measured result with the current recipes (sessions 34-42): expert, random, BC, DAgger,
+# PPO from scratch and PPO fine-tuned from DAgger, every learned row trained on this project's 2-core hosts,
 # one job at a time, evaluated on the same 100 held-out Rooms-v0 episodes (offset 0) as
 # configs/compare/full.yaml (session 10's table, older teacher) and configs/compare/session32.yaml.
 # DAgger is session 26's teacher-taught recipe taught by session 42's teacher, the current default with the
