@@ -72,6 +72,42 @@ def test_train_writes_a_model_that_loads_and_predicts_and_resume_continues(tmp_p
     assert (run / "progress.0.csv").is_file()  # the first part's log is kept
 
 
+def test_resume_flies_new_worlds_after_the_checkpoints_place_in_the_world_sequence(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each checkpoint records how many worlds each training env had begun; ``--resume`` goes on after them
+    (the first part's worlds are not flown again), and without that record it warns."""
+    from falter_gym.agents.envs import SplitSeeds
+    from falter_gym.agents.train import seeds_state_path
+
+    short = {**HALL_ENV, "max_episode_steps": 20}  # several episodes per env in 128 steps
+    run = train(train_cfg(tmp_path, env=short, total_timesteps=128, checkpoint_freq=128)).parent
+    checkpoint = latest_checkpoint(run / "checkpoints")
+    resets = json.loads(seeds_state_path(checkpoint).read_text())
+    assert len(resets) == 2 and min(resets) >= 3  # each env's own count of begun worlds
+
+    seeds: list[int] = []
+    real = SplitSeeds.reset
+
+    def spy(self: SplitSeeds, *, seed: int | None = None, options: dict | None = None) -> object:
+        if seed is None:
+            seeds.append(self.next_seed())
+        return real(self, seed=seed, options=options)
+
+    monkeypatch.setattr(SplitSeeds, "reset", spy)
+    resumed = build(TrainConfig, {**load_yaml(run / "config.yaml"), "total_timesteps": 192})
+    train(resumed, resume=True)
+    first_part = {SplitSeeds(gym.make("falter_gym/Rooms-v0"), "train", i, 2).next_seed() for i in (0, 1)}
+    assert seeds and not first_part & set(seeds)  # the first worlds of each env are not flown again
+    base = min(first_part)
+    assert sorted(seeds[:2]) == [base + 2 * resets[0], base + 1 + 2 * resets[1]]
+
+    seeds_state_path(latest_checkpoint(run / "checkpoints")).unlink()
+    again = build(TrainConfig, {**load_yaml(run / "config.yaml"), "total_timesteps": 256})
+    with pytest.warns(UserWarning, match="world sequences again"):
+        train(again, resume=True)
+
+
 def test_target_kl_ends_a_ppo_update_early_and_is_validated(tmp_path: Path) -> None:
     """ppo.target_kl reaches SB3's PPO: with one minibatch per epoch, a bound no step keeps under ends the
     update in its second epoch (the first measures the KL before its step: 0), so 2 of its 4 epochs count

@@ -68,6 +68,18 @@ class SplitSeeds(gym.Wrapper):
     def restart(self) -> None:
         self.count = 0
 
+    def resets_done(self) -> int:
+        """How many seedless resets this env has made: its place in the sequence (saved with each training
+        checkpoint, ``falter_gym.agents.train.AtomicCheckpoint``)."""
+        return self.count
+
+    def continue_after(self, resets: int) -> None:
+        """Go on with the sequence as if ``resets`` seedless resets had been made: a resumed run's envs fly
+        new worlds instead of the first part's again."""
+        if resets < 0:
+            raise ValueError(f"resets {resets}: allowed values: >= 0")
+        self.count = int(resets)
+
     def prepare_world_step(self) -> bool:
         """One step of preparing the world of the next reset, with the seed it will pass
         (``FalterEnv.prepare_world_step``); False when there is nothing (more) to prepare."""

@@ -60,6 +60,15 @@ def save_normalizer(norm: VecNormalize, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def seeds_state_path(checkpoint: Path) -> Path:
+    """Where checkpoint ``rl_model_<N>_steps.zip`` records how many worlds each training env had begun
+    (:meth:`falter_gym.agents.envs.SplitSeeds.resets_done`, a JSON list): ``rl_model_seeds_<N>_steps.json``."""
+    m = _CHECKPOINT.search(checkpoint.name)
+    if m is None:
+        raise ValueError(f"{checkpoint} is not a checkpoint rl_model_<N>_steps.zip")
+    return checkpoint.with_name(f"rl_model_seeds_{m.group(1)}_steps.json")
+
+
 def anchor_state_path(checkpoint: Path) -> Path:
     """Where the expert anchor's state of checkpoint ``rl_model_<N>_steps.zip`` is saved:
     ``rl_model_anchor_<N>_steps.pt`` (the naming of SB3's ``rl_model_vecnormalize_<N>_steps.pkl``)."""
@@ -85,6 +94,8 @@ class AtomicCheckpoint(CheckpointCallback):
             model_path = Path(self._checkpoint_path(extension="zip"))
             if self.anchor is not None:
                 self.anchor.save_state(anchor_state_path(model_path))
+            resets = self.training_env.env_method("resets_done")
+            atomic_write_text(seeds_state_path(model_path), json.dumps([int(n) for n in resets]))
             save_model(self.model, model_path)
         return True
 
@@ -232,6 +243,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         stats = vecnormalize_path(checkpoint)
         venv = VecNormalize.load(str(stats), venv) if cfg.normalize_state else venv
         model = ALGO_CLASSES[detect_algo(checkpoint)].load(checkpoint, env=venv, device=cfg.device)
+        _continue_world_sequence(venv, seeds_state_path(checkpoint))
     else:
         venv = _wrap_normalizer(cfg, venv, training=True)
         model = build_model(cfg, venv)
@@ -312,6 +324,25 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     }
     atomic_write_text(summary_path, json.dumps(summary, indent=2))
     return out / "model.zip"
+
+
+def _continue_world_sequence(venv: VecEnv, saved: Path) -> None:
+    """Set each training env's place in its world sequence to where the checkpoint's run had got
+    (``saved``: :func:`seeds_state_path`), so a resumed run flies new worlds; without the file (a
+    checkpoint written before session 42) warn that the envs start their sequences again."""
+    if not saved.is_file():
+        warnings.warn(
+            f"--resume: no world-sequence state {saved.name}; the training envs start their world sequences again",
+            stacklevel=3,
+        )
+        return
+    resets = json.loads(saved.read_text())
+    if not isinstance(resets, list) or len(resets) != venv.num_envs:
+        raise ConfigError(
+            f"--resume: {saved} holds {resets!r}, not one count per training env; n_envs is {venv.num_envs}"
+        )
+    for i, n in enumerate(resets):
+        venv.env_method("continue_after", int(n), indices=[i])
 
 
 def _init_wall_time(init_from: str | None) -> float:
