@@ -60,22 +60,25 @@ def save_normalizer(norm: VecNormalize, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def seeds_state_path(checkpoint: Path) -> Path:
-    """Where checkpoint ``rl_model_<N>_steps.zip`` records how many worlds each training env had begun
-    (:meth:`falter_gym.agents.envs.SplitSeeds.resets_done`, a JSON list): ``rl_model_seeds_<N>_steps.json``."""
+def _checkpoint_sibling(checkpoint: Path, kind: str, extension: str) -> Path:
+    """``rl_model_<kind>_<N>_steps.<extension>`` beside checkpoint ``rl_model_<N>_steps.zip`` (the naming of
+    SB3's ``rl_model_vecnormalize_<N>_steps.pkl``)."""
     m = _CHECKPOINT.search(checkpoint.name)
     if m is None:
         raise ValueError(f"{checkpoint} is not a checkpoint rl_model_<N>_steps.zip")
-    return checkpoint.with_name(f"rl_model_seeds_{m.group(1)}_steps.json")
+    return checkpoint.with_name(f"rl_model_{kind}_{m.group(1)}_steps.{extension}")
+
+
+def seeds_state_path(checkpoint: Path) -> Path:
+    """Where checkpoint ``rl_model_<N>_steps.zip`` records how many worlds each training env had begun
+    (:meth:`falter_gym.agents.envs.SplitSeeds.resets_done`, a JSON list): ``rl_model_seeds_<N>_steps.json``."""
+    return _checkpoint_sibling(checkpoint, "seeds", "json")
 
 
 def anchor_state_path(checkpoint: Path) -> Path:
     """Where the expert anchor's state of checkpoint ``rl_model_<N>_steps.zip`` is saved:
-    ``rl_model_anchor_<N>_steps.pt`` (the naming of SB3's ``rl_model_vecnormalize_<N>_steps.pkl``)."""
-    m = _CHECKPOINT.search(checkpoint.name)
-    if m is None:
-        raise ValueError(f"{checkpoint} is not a checkpoint rl_model_<N>_steps.zip")
-    return checkpoint.with_name(f"rl_model_anchor_{m.group(1)}_steps.pt")
+    ``rl_model_anchor_<N>_steps.pt``."""
+    return _checkpoint_sibling(checkpoint, "anchor", "pt")
 
 
 class AtomicCheckpoint(CheckpointCallback):
