@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 import zipfile
 from pathlib import Path
 
@@ -12,9 +13,16 @@ import pytest
 
 from falter_gym.agents import evaluation, selection
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, EnvSpec, ImitateConfig, load_run_config
-from falter_gym.agents.imitate import imitate
+from falter_gym.agents.imitate import (
+    ROUND_STRIDE,
+    imitate,
+    round_worlds,
+    training_world_offsets,
+    warn_on_shared_worlds,
+)
 from falter_gym.agents.metrics import EpisodeResult
 from falter_gym.agents.policies import SB3Policy, vecnormalize_path
+from falter_gym.agents.train import TRAIN_SEED_STRIDE
 from falter_gym.cli import main
 from tests.test_agents import HALL_ENV, imitate_cfg
 
@@ -174,3 +182,24 @@ def test_weight_average_of_kept_rounds_is_their_mean_and_loads(
             dst.writestr(info, data)
     with pytest.raises(ValueError, match="other.zip"):
         selection.average_weights([kept[0], other], tmp_path / "bad.zip")
+
+
+def test_dagger_rounds_past_the_run_seeds_block_of_worlds_warn_and_name_the_shared_seed() -> None:
+    """dagger_teach_s41 (12 rounds 10 000 worlds apart, then the select rollouts) flies rounds 10-12 and the
+    rollouts in the next run seed's block of TRAIN_SEED_STRIDE = 100 000 worlds: warned, flown as before."""
+    cfg = load_run_config(ImitateConfig, "dagger_teach_s41", "agents")
+    blocks = training_world_offsets(cfg)
+    assert blocks[0] == range(cfg.expert_episodes) and blocks[3] == range(3 * ROUND_STRIDE, 3 * ROUND_STRIDE + 100)
+    assert len(blocks) == cfg.rounds + 2 and blocks[-1] == round_worlds(cfg, cfg.rounds + 1)
+    assert [b.start for b in blocks if b.start >= TRAIN_SEED_STRIDE] == [100_000, 110_000, 120_000, 130_000]
+    with pytest.warns(UserWarning, match=r"4 of the run's 14 world blocks .* seed=1's run"):
+        warn_on_shared_worlds(cfg)
+    short = load_run_config(ImitateConfig, "dagger_teach_s41", "agents", ["rounds=8"])
+    crowded = load_run_config(ImitateConfig, "dagger_teach_s41", "agents", ["rounds=8", "expert_episodes=10001"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warn_on_shared_worlds(short)  # 9 blocks (rounds 0..8 and the rollouts) within 100 000 worlds
+    with pytest.warns(UserWarning, match="expert_episodes=10001.* flown in two blocks"):
+        warn_on_shared_worlds(crowded)
+    with pytest.raises(ValueError, match="rounds 0..9"):
+        round_worlds(short, 10)

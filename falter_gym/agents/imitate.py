@@ -30,6 +30,7 @@ import math
 import os
 import tempfile
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -677,6 +678,53 @@ def imitation_model(cfg: ImitateConfig) -> tuple[BaseAlgorithm, VecNormalize]:
     return build_model(train_config_of(cfg), norm if plain else SpacesOnly(norm, space, action_space)), norm
 
 
+def round_worlds(cfg: ImitateConfig, r: int) -> range:
+    """The training worlds of round ``r`` as offsets [seeds] from the run seed's first training world
+    (``cfg.seed * TRAIN_SEED_STRIDE``), each round ``ROUND_STRIDE`` apart: round 0's expert episodes, DAgger
+    round ``r``'s learner-driven episodes, and after the last round (``r = rounds + 1``) the ``select_rollouts``."""
+    rounds = cfg.rounds if cfg.method == "dagger" else 0
+    if not 0 <= r <= rounds + 1:
+        raise ValueError(f"round {r}: a run of rounds={rounds} has rounds 0..{rounds + 1}")
+    count = cfg.expert_episodes if r == 0 else cfg.episodes_per_round if r <= rounds else cfg.select_rollouts
+    return range(r * ROUND_STRIDE, r * ROUND_STRIDE + count)
+
+
+def training_world_offsets(cfg: ImitateConfig) -> list[range]:
+    """Every block of :func:`round_worlds` the run flies (none for round 0 of a ``dataset`` run, none after the
+    last round without ``select_rollouts``)."""
+    rounds = cfg.rounds if cfg.method == "dagger" else 0
+    blocks = [round_worlds(cfg, r) for r in range(rounds + 2)]
+    if cfg.dataset is not None:
+        blocks[0] = range(0)
+    if not cfg.select_rollouts:
+        blocks.pop()
+    return [b for b in blocks if b]
+
+
+def warn_on_shared_worlds(cfg: ImitateConfig) -> None:
+    """Warn when the run's training worlds (:func:`training_world_offsets`) overlap each other or run past its
+    run seed's block of ``TRAIN_SEED_STRIDE`` worlds into the next run seed's (a DAgger run of 10 or more
+    rounds does: ``ROUND_STRIDE`` x rounds >= ``TRAIN_SEED_STRIDE``); the run is kept as configured so that
+    earlier runs reproduce."""
+    blocks = training_world_offsets(cfg)
+    past = [b for b in blocks if b and b[-1] >= TRAIN_SEED_STRIDE]
+    crowded = [a for a, b in zip(blocks, blocks[1:]) if a and a[-1] >= b.start]
+    if past:
+        warnings.warn(
+            f"rounds={cfg.rounds}: {len(past)} of the run's {len(blocks)} world blocks lie past its run seed's "
+            f"{TRAIN_SEED_STRIDE} training worlds (seed={cfg.seed}; rounds are {ROUND_STRIDE} worlds apart), in "
+            f"the worlds of seed={cfg.seed + 1}'s run: the two runs share those worlds",
+            stacklevel=2,
+        )
+    if crowded:
+        warnings.warn(
+            f"expert_episodes={cfg.expert_episodes}, episodes_per_round={cfg.episodes_per_round}, "
+            f"select_rollouts={cfg.select_rollouts}: more than {ROUND_STRIDE} episodes in a block, so some worlds "
+            "are flown in two blocks",
+            stacklevel=2,
+        )
+
+
 def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     """Run BC or DAgger per ``cfg``; returns the saved model's path."""
     from falter_gym.baselines.expert import PLAN_MODES, load_expert_config  # (lazily, as in collect)
@@ -684,6 +732,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
     out = Path(cfg.runs_dir) / cfg.name
     if (out / "model.zip").exists():
         raise FileExistsError(f"{out} already holds a model; pick another name=")
+    warn_on_shared_worlds(cfg)
     out.mkdir(parents=True, exist_ok=True)
     save_yaml(cfg, out / "config.yaml")
     save_resolved_env(cfg.env, out / RESOLVED_ENV_FILE)
@@ -710,7 +759,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
                 f"policy.memory_map {memory_map}, policy.memory_trail {cfg.policy.memory_trail} ({want})"
             )
     else:
-        data, stats = collect_parallel(cfg, list(range(base, base + cfg.expert_episodes)), 1.0, None, workers)
+        data, stats = collect_parallel(cfg, [base + k for k in round_worlds(cfg, 0)], 1.0, None, workers)
     data.save(out / "dataset_round0.npz")
     norm.obs_rms["state"].update(data.state.astype(np.float64))
     log = [
@@ -746,10 +795,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         beta = cfg.beta0 * cfg.beta_decay ** (r - 1)
         learner = kept_model(kept, r - 1) if keep else (out / f".learner_round{r}.zip")
         _save_run_model(model, norm, learner, average)
-        first = base + r * ROUND_STRIDE
-        new, stats = collect_parallel(
-            cfg, list(range(first, first + cfg.episodes_per_round)), beta, str(learner), workers
-        )
+        new, stats = collect_parallel(cfg, [base + k for k in round_worlds(cfg, r)], beta, str(learner), workers)
         if not keep:
             learner.unlink()
             vecnormalize_path(learner).unlink()
@@ -771,8 +817,8 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         _save_run_model(model, norm, last, average)
         models = candidates(log, cfg.select_max_beta)
     if cfg.select_rollouts:
-        first = base + (rounds + 1) * ROUND_STRIDE
-        _, stats = collect_parallel(cfg, list(range(first, first + cfg.select_rollouts)), 0.0, str(last), workers)
+        worlds = [base + k for k in round_worlds(cfg, rounds + 1)]
+        _, stats = collect_parallel(cfg, worlds, 0.0, str(last), workers)
         flown = {e["round"] - 1: e["episodes"] for e in log[1:]} | {rounds: stats}
         successes = {m: float(np.mean([x["success"] for x in flown[m]])) for m in models}
         selected = max(successes, key=lambda m: (successes[m], m))  # the later model on a tie
