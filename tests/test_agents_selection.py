@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from falter_gym.agents import evaluation, selection
+from falter_gym.agents import compare, evaluation, selection
 from falter_gym.agents.config import TRAINING_EVAL_OFFSET, EnvSpec, ImitateConfig, load_run_config
 from falter_gym.agents.imitate import (
     ROUND_STRIDE,
@@ -164,6 +164,15 @@ def test_weight_average_of_kept_rounds_is_their_mean_and_loads(
         torch.testing.assert_close(v, (members[0][k] + members[1][k] + members[2][k]) / 3)
     assert not torch.equal(members[0]["log_std"], members[2]["log_std"])  # (an average of distinct models)
     assert vecnormalize_path(out).read_bytes() == vecnormalize_path(kept[-1]).read_bytes()
+    # Its training is its one run's, counted once and whole (compare's train wall column reads it).
+    run_summary = json.loads((path.parent / "train_summary.json").read_text())
+    info = compare.training_info(str(out))
+    assert info is not None and info["algo"] == "average" and info["runs"] == [str(path.parent)]
+    assert info["wall_time_s"] == run_summary["wall_time_s"] + run_summary.get("init_wall_time_s", 0.0)
+    assert info["averaged"] == [str(m) for m in kept]
+    inside = path.parent / "model_avg.zip"  # averaged into its run's folder: the run's own summary stays
+    assert main(["average", *map(str, kept), "--out", str(inside)]) == 0
+    assert json.loads((path.parent / "train_summary.json").read_text()) == run_summary
     env = evaluation.make_env(EnvSpec(**HALL_ENV))
     action, _ = SB3Policy.load(out, env).predict(env.reset(seed=0)[0])
     assert action.shape == (4,)

@@ -48,10 +48,18 @@ def cmd_select(args: argparse.Namespace) -> int:
 def cmd_average(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from falter_gym.agents.compare import pooled_training
     from falter_gym.agents.selection import average_weights
+    from falter_gym.config import atomic_write_text
 
-    out = average_weights([Path(m) for m in args.models], Path(args.out))
-    print(f"the mean weights of {len(args.models)} models (normaliser of {args.models[-1]}): {out}")
+    models = [Path(m) for m in args.models]
+    out = average_weights(models, Path(args.out))
+    print(f"the mean weights of {len(models)} models (normaliser of {models[-1]}): {out}")
+    summary, info = out.parent / "train_summary.json", pooled_training(models, "average")
+    if info is not None and not summary.exists():  # (in a run folder of its own, the run's summary counts)
+        info["averaged"] = [str(m) for m in models]
+        atomic_write_text(summary, json.dumps(info, indent=2))
+        print(f"training of its runs: {info['wall_time_s'] / 60:.1f} min ({summary})")
     return 0
 
 

@@ -58,23 +58,31 @@ def _run_folder(model: Path) -> Path | None:
     return None
 
 
+def pooled_training(models: list[Path], algo: str) -> dict[str, Any] | None:
+    """The training of a policy made of ``models`` (an ensemble's members, the models whose weights an
+    average took): the sum over their distinct run folders' ``train_summary.json`` (wall time including the
+    imitation each started from; members from one run, such as its rounds or checkpoints, count that run
+    once and whole), or None when a model has no run folder."""
+    folders = [_run_folder(model) for model in models]
+    if any(f is None for f in folders):
+        return None
+    runs = list(dict.fromkeys(folders))
+    members = [json.loads((f / "train_summary.json").read_text()) for f in runs]
+    return {
+        "algo": algo,
+        "timesteps": sum(int(m.get("timesteps", 0)) for m in members),
+        "wall_time_s": sum(m.get("wall_time_s", 0.0) + m.get("init_wall_time_s", 0.0) for m in members),
+        "note": f"the sum of its {len(models)} members' training ({len(runs)} distinct {'run' if len(runs) == 1 else 'runs'})",
+        "runs": [str(f) for f in runs],
+    }
+
+
 def training_info(policy: str) -> dict[str, Any] | None:
     """The ``train_summary.json`` of a model's run folder (training wall time, timesteps), if any; for a
     checkpoint, the whole run's (an upper bound on the time to reach it); for an ensemble, the sum over
     its members' distinct runs (members from one run, such as its rounds, count that run once)."""
     if policy.startswith(ENSEMBLE_PREFIX):
-        paths = ensemble_paths(policy)
-        folders = [_run_folder(Path(path)) for path in paths]
-        if any(f is None for f in folders):
-            return None
-        runs = list(dict.fromkeys(folders))
-        members = [json.loads((f / "train_summary.json").read_text()) for f in runs]
-        return {
-            "algo": "ensemble",
-            "timesteps": sum(int(m.get("timesteps", 0)) for m in members),
-            "wall_time_s": sum(m.get("wall_time_s", 0.0) + m.get("init_wall_time_s", 0.0) for m in members),
-            "note": f"the sum of its {len(paths)} members' training ({len(runs)} distinct {'run' if len(runs) == 1 else 'runs'})",
-        }
+        return pooled_training([Path(path) for path in ensemble_paths(policy)], "ensemble")
     if not policy.endswith(".zip"):
         return None
     model = Path(policy)
