@@ -68,6 +68,7 @@ def test_every_compare_config_loads_and_names_policy_specs(path: Path) -> None:
         ("results", "agents"),
         ("results-agents1000", "agents_1000"),
         ("results-session42", "session42"),
+        ("results-session43", "session43"),
         ("results-full", "full"),
         ("results-session11", "session11"),
         ("results-session15", "session15"),
