@@ -207,7 +207,7 @@ def test_dagger_rounds_past_the_run_seeds_block_of_worlds_warn_and_name_the_shar
     crowded = load_run_config(ImitateConfig, "dagger_teach_s41", "agents", ["rounds=8", "expert_episodes=10001"])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        warn_on_shared_worlds(short)  # 9 blocks (rounds 0..8 and the rollouts) within 100 000 worlds
+        warn_on_shared_worlds(short)  # 10 blocks (rounds 0..8 and the rollouts) within 100 000 worlds
     with pytest.warns(UserWarning, match="expert_episodes=10001.* flown in two blocks"):
         warn_on_shared_worlds(crowded)
     with pytest.raises(ValueError, match="rounds 0..9"):

@@ -707,8 +707,8 @@ def warn_on_shared_worlds(cfg: ImitateConfig) -> None:
     rounds does: ``ROUND_STRIDE`` x rounds >= ``TRAIN_SEED_STRIDE``); the run is kept as configured so that
     earlier runs reproduce."""
     blocks = training_world_offsets(cfg)
-    past = [b for b in blocks if b and b[-1] >= TRAIN_SEED_STRIDE]
-    crowded = [a for a, b in zip(blocks, blocks[1:]) if a and a[-1] >= b.start]
+    past = [b for b in blocks if b[-1] >= TRAIN_SEED_STRIDE]
+    crowded = [a for a, b in zip(blocks, blocks[1:]) if a[-1] >= b.start]  # (blocks in order of their start)
     if past:
         warnings.warn(
             f"rounds={cfg.rounds}: {len(past)} of the run's {len(blocks)} world blocks lie past its run seed's "
