@@ -678,11 +678,16 @@ def imitation_model(cfg: ImitateConfig) -> tuple[BaseAlgorithm, VecNormalize]:
     return build_model(train_config_of(cfg), norm if plain else SpacesOnly(norm, space, action_space)), norm
 
 
+def dagger_rounds(cfg: ImitateConfig) -> int:
+    """The DAgger rounds a run makes after round 0: ``cfg.rounds`` for method dagger, none for bc."""
+    return cfg.rounds if cfg.method == "dagger" else 0
+
+
 def round_worlds(cfg: ImitateConfig, r: int) -> range:
     """The training worlds of round ``r`` as offsets [seeds] from the run seed's first training world
     (``cfg.seed * TRAIN_SEED_STRIDE``), each round ``ROUND_STRIDE`` apart: round 0's expert episodes, DAgger
     round ``r``'s learner-driven episodes, and after the last round (``r = rounds + 1``) the ``select_rollouts``."""
-    rounds = cfg.rounds if cfg.method == "dagger" else 0
+    rounds = dagger_rounds(cfg)
     if not 0 <= r <= rounds + 1:
         raise ValueError(f"round {r}: a run of rounds={rounds} has rounds 0..{rounds + 1}")
     count = cfg.expert_episodes if r == 0 else cfg.episodes_per_round if r <= rounds else cfg.select_rollouts
@@ -692,7 +697,7 @@ def round_worlds(cfg: ImitateConfig, r: int) -> range:
 def training_world_offsets(cfg: ImitateConfig) -> list[range]:
     """Every block of :func:`round_worlds` the run flies (none for round 0 of a ``dataset`` run, none after the
     last round without ``select_rollouts``)."""
-    rounds = cfg.rounds if cfg.method == "dagger" else 0
+    rounds = dagger_rounds(cfg)
     blocks = [round_worlds(cfg, r) for r in range(rounds + 2)]
     if cfg.dataset is not None:
         blocks[0] = range(0)
@@ -787,7 +792,7 @@ def imitate(cfg: ImitateConfig, workers: int = 1) -> Path:
         loss=losses, epoch_val_error=errors, **_held_out_errors(model, norm, validation, average), **mode_log()
     )
 
-    rounds = cfg.rounds if cfg.method == "dagger" else 0
+    rounds = dagger_rounds(cfg)
     kept, keep = out / KEPT_DIR, bool(cfg.select_rollouts or cfg.select_episodes)
     if keep:
         kept.mkdir(exist_ok=True)
